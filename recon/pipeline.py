@@ -1,0 +1,179 @@
+"""The method end to end for one scene: detect, place people, fit objects, optimise.
+
+    detections  -> people placed from the regressor output (depth f / sigma)
+                -> stage 1: human-human optimisation (if the method has it)
+                -> stage 2: object 6-DoF fitting (occluder subsets, inpainting, L_occ-sil)
+                -> initial scene = people as placed + objects as fitted (independent composition)
+                -> stage 3: joint human-object optimisation (if the method has it)
+
+The job (``recon.harness``) owns folders, metrics and recordings; this module only reads a
+scene folder and returns scenes in the exchange format plus the stages' loss histories.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from recon.cache import DiskCache
+from recon.data.humans_json import HumanInit, read_humans
+from recon.errors import ReconError, input_error
+from recon.optimize.common import StageRecord, Timer
+from recon.optimize.humans import optimise_humans
+from recon.optimize.joint import optimise_joint
+from recon.optimize.state import ObjectFit, Person
+from recon.pipeline_parts import (
+    build_people,
+    detect,
+    fit_objects,
+    grids_for_objects,
+    grids_for_people,
+    stage_settings,
+    to_scene,
+)
+from recon.scene import Camera, Scene
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class SceneInput:
+    name: str
+    folder: Path
+    image: np.ndarray  # (H, W, 3) uint8 RGB
+    camera: Camera
+    gt: Scene | None
+    humans: list[HumanInit]
+
+
+@dataclass
+class SceneOutcome:
+    init: Scene
+    result: Scene
+    stages: list[StageRecord]
+
+
+def load_scene_input(folder: str | Path) -> SceneInput:
+    """Read a benchmark scene folder (``image.png``, ``init/humans.json``, optional ``gt/``).
+
+    The camera comes from the ground truth when present, else from the humans file's image
+    size with the default intrinsics (f = long side, centred principal point).
+    """
+    import cv2
+
+    from recon.scene_io import read_scene
+
+    folder = Path(folder)
+    image_path = folder / "image.png"
+    if not image_path.is_file():
+        raise ReconError(f"{image_path}: file not found; expected the scene's input image")
+    bgr = cv2.imread(str(image_path), cv2.IMREAD_COLOR)
+    if bgr is None:
+        raise input_error(image_path, "image", image_path.name, "a readable PNG/JPEG image")
+    image = np.ascontiguousarray(bgr[..., ::-1])
+    humans, header = read_humans(folder / "init" / "humans.json")
+    gt = read_scene(folder / "gt", load_image=False) if (folder / "gt" / "scene.json").is_file() \
+        else None
+    camera = gt.camera if gt is not None else Camera.default(image.shape[1], image.shape[0])
+    if (camera.height, camera.width) != image.shape[:2]:
+        raise input_error(image_path, "image size", f"{image.shape[1]}x{image.shape[0]}",
+                          f"{camera.width}x{camera.height} as the scene's camera says")
+    size = header.get("image") or {}
+    if size and (size.get("width"), size.get("height")) != (camera.width, camera.height):
+        raise input_error(folder / "init" / "humans.json", "image", size,
+                          f"width {camera.width} and height {camera.height} (the input image)")
+    return SceneInput(folder.name, folder, image, camera, gt, humans)
+
+
+def resolve_device(name: str) -> torch.device:
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    return torch.device(name)
+
+
+def reconstruct_scene(inp: SceneInput, cfg, tracker=None, cache: DiskCache | None = None,
+                      device: str | torch.device = "cpu") -> SceneOutcome:
+    """Reconstruct one scene with the method and ablation that ``cfg`` selects."""
+    from recon.bodies import load_body_model
+    from recon.objects import load_library
+
+    device = resolve_device(str(device))
+    settings = stage_settings(cfg)
+    model = load_body_model(cfg.body.model, device=device, **_body_kwargs(cfg))
+    library = load_library()
+    stages: list[StageRecord] = []
+
+    with Timer() as t_detect:
+        detections = detect(inp, cfg)
+    _log_detections(tracker, detections)
+    stages.append(StageRecord("detect", t_detect.seconds))
+
+    with Timer() as t_place:
+        people = build_people(inp, detections, model, device)
+        person_grids = grids_for_people(people, cache)
+    stages.append(StageRecord("place_humans", t_place.seconds))
+    _log_meshes(tracker, people, [], with_faces=True)
+
+    with Timer() as t_obj:
+        objects, obj_record = fit_objects(inp, detections, library, settings, cache, device,
+                                          tracker)
+    obj_record.seconds = t_obj.seconds
+    stages.append(obj_record)
+    init = to_scene(inp, people, objects, model, stage="init", initial=True)
+
+    callback = _callback(tracker)
+    if settings.humans_enabled and len(people) > 1:
+        stages.append(optimise_humans(people, person_grids, inp.camera, settings.humans,
+                                      callback))
+    if settings.joint_enabled and (people or objects):
+        object_grids = grids_for_objects(objects, cache)
+        stages.append(optimise_joint(people, objects, person_grids, object_grids, inp.camera,
+                                     settings.joint, callback))
+    result = to_scene(inp, people, objects, model, stage="result", initial=False)
+    _log_meshes(tracker, people, objects, with_faces=False)
+    return SceneOutcome(init=init, result=result, stages=stages)
+
+
+def _body_kwargs(cfg) -> dict:
+    body = cfg.body
+    if body.model == "smplx":
+        return {"model_path": body.model_path}
+    return {}
+
+
+def _callback(tracker):
+    if tracker is None:
+        return None
+
+    def on_iteration(stage: str, iteration: int, terms: dict[str, float],
+                     meshes: dict[str, np.ndarray] | None) -> None:
+        tracker.log_losses(stage, iteration, terms)
+        for instance_id, vertices in (meshes or {}).items():
+            group = "humans" if instance_id.startswith("h") else "objects"
+            tracker.log_mesh(f"{group}/{instance_id}", vertices, None)
+
+    return on_iteration
+
+
+def _log_detections(tracker, detections) -> None:
+    if tracker is None or not detections:
+        return
+    tracker.log_masks("camera/masks", [d.mask for d in detections],
+                      [f"{d.category} {d.score:.2f}" for d in detections])
+
+
+def _log_meshes(tracker, people: list[Person], objects: list[ObjectFit],
+                with_faces: bool) -> None:
+    if tracker is None:
+        return
+    with torch.no_grad():
+        for p in people:
+            tracker.log_mesh(f"humans/{p.id}", p.world("full").cpu().numpy(),
+                             p.faces.cpu().numpy() if with_faces else None)
+        for o in objects:
+            tracker.log_mesh(f"objects/{o.id}", o.world().cpu().numpy(),
+                             o.faces.cpu().numpy() if with_faces else None)

@@ -1,0 +1,237 @@
+"""The steps ``recon.pipeline`` wires: config to stage settings, detection, placing people
+from the regressor output, fitting objects, SDF grids, and scenes in the exchange format."""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from recon.cache import DiskCache, content_key
+from recon.errors import ReconError
+from recon.losses import SDFGrid, sdf_grid
+from recon.optimize.common import StageRecord
+from recon.optimize.humans import DEFAULT_HUMAN_WEIGHTS, HumanStageSettings
+from recon.optimize.joint import DEFAULT_JOINT_WEIGHTS, JointStageSettings
+from recon.optimize.objects import Candidate, ObjectStageSettings, fit_object
+from recon.optimize.state import ObjectFit, Person
+from recon.scene import Instance, Scene, mask_bbox
+
+log = logging.getLogger(__name__)
+SDF_RESOLUTION = 32
+_HUMAN_KEYS = {"collision": "h_collision", "depth": "h_depth", "interaction": "h_interaction",
+               "scale_prior": "scale_prior", "reprojection": "reprojection"}
+
+
+@dataclass(frozen=True)
+class StageSettings:
+    humans_enabled: bool
+    humans: HumanStageSettings
+    objects: ObjectStageSettings
+    inpainting: bool
+    joint_enabled: bool
+    joint: JointStageSettings
+    occlusion: dict
+
+
+def stage_settings(cfg) -> StageSettings:
+    """Read the method, ablation, occlusion and render groups into frozen stage settings."""
+    from recon.config import ablated_weights, object_fit_options
+
+    m, ab = cfg.method, cfg.ablation
+    log_every = int(cfg.tracker.get("log_every", 10)) if "tracker" in cfg else 10
+    hw = dict(DEFAULT_HUMAN_WEIGHTS)
+    for key, value in ablated_weights(m.humans.weights, ab).items():
+        hw[_HUMAN_KEYS.get(key, key)] = value
+    humans = HumanStageSettings(iterations=int(m.humans.iterations), lr=float(m.humans.lr),
+                                optimise=tuple(m.humans.optimise), weights=hw,
+                                log_every=log_every)
+    fit = object_fit_options(cfg)
+    objects = ObjectStageSettings(
+        hypotheses=int(m.objects.hypotheses), iterations=int(m.objects.iterations),
+        resolution=int(m.objects.resolution), edge_weight=fit.edge_weight, use_eta=fit.eta,
+        crop_expansion=float(cfg.render.crop_expansion), seed=int(cfg.optim.seed))
+    jw = dict(DEFAULT_JOINT_WEIGHTS)
+    raw = dict(m.joint.weights)
+    occ_sil = float(raw.get("occ_sil", jw["occ_sil"]))
+    jw.update(ablated_weights(raw, ab))
+    jw["occ_sil"] = occ_sil  # no_occ_sil keeps a plain masked L2 (no eta), not no silhouette
+    joint = JointStageSettings(iterations=int(m.joint.iterations), lr_human=float(m.joint.lr),
+                               optimise_humans=tuple(m.joint.optimise_humans), weights=jw,
+                               use_eta=fit.eta, resolution=int(cfg.render.resolution),
+                               crop_expansion=float(cfg.render.crop_expansion),
+                               log_every=log_every)
+    occlusion = {k: cfg.occlusion[k] for k in
+                 ("iou_threshold", "max_occluders", "inpainter", "dilate", "radius")}
+    return StageSettings(bool(m.humans.enabled), humans, objects, fit.inpainting,
+                         bool(m.joint.enabled), joint, occlusion)
+
+
+def detect(inp, cfg) -> list:
+    """The scene's detections: the colour-key segmenter or a COCO results file."""
+    from recon.perception import ColourKeySegmenter, load_coco_detections
+
+    if cfg.data.detector == "coco":
+        path = inp.folder / cfg.data.detections
+        return load_coco_detections(path, inp.image.shape[:2])
+    return ColourKeySegmenter().detect(inp.image)
+
+
+def _box_iou(a, b) -> float:
+    ix = max(0.0, min(a[2], b[2]) - max(a[0], b[0]))
+    iy = max(0.0, min(a[3], b[3]) - max(a[1], b[1]))
+    inter = ix * iy
+    union = (a[2] - a[0]) * (a[3] - a[1]) + (b[2] - b[0]) * (b[3] - b[1]) - inter
+    return inter / union if union > 0 else 0.0
+
+
+def match_people(humans, detections) -> dict[str, int]:
+    """Regressor outputs to person detections, greedily by box IoU (IoU > 0.3)."""
+    people = [k for k, d in enumerate(detections) if d.category == "person"]
+    pairs = sorted(((_box_iou(h.bbox, detections[k].bbox), h.id, k)
+                    for h in humans for k in people), reverse=True)
+    out, used = {}, set()
+    for iou, hid, k in pairs:
+        if iou > 0.3 and hid not in out and k not in used:
+            out[hid] = k
+            used.add(k)
+    return out
+
+
+def build_people(inp, detections, model, device) -> list[Person]:
+    """Pose each regressor output and place it at depth f / sigma."""
+    import roma
+
+    from recon.bodies import BodyParams
+
+    matches = match_people(inp.humans, detections)
+    people = []
+    for h in inp.humans:
+        names = model.phenotype_names
+        phen = torch.tensor([[h.phenotype.get(n, 0.5) for n in names]], dtype=torch.float32,
+                            device=device)
+        pose = model.pose_from_dict({k: torch.tensor(v, dtype=torch.float32)
+                                     for k, v in h.pose.items()})
+        with torch.no_grad():
+            body = model.articulate(BodyParams(pose=pose.to(device), phenotype=phen))
+        R0 = roma.rotvec_to_rotmat(torch.tensor(h.rotation, dtype=torch.float32, device=device))
+        t0 = torch.tensor(h.camera.translation(inp.camera.f), dtype=torch.float32, device=device)
+        k = matches.get(h.id)
+        if k is None:
+            log.warning("%s: person %s has no matching detection; no mask for it", inp.name, h.id)
+        people.append(Person(
+            id=h.id, body_full=body.vertices[0], body_proxy=body.proxy_vertices[0],
+            faces=model.faces, proxy_faces=model.proxy_faces, R0=R0, t0=t0,
+            mask=None if k is None else detections[k].mask,
+            part_ids=dict(model.proxy_part_vertices)))
+    return people
+
+
+def _grid(vertices: torch.Tensor, faces: torch.Tensor, cache: DiskCache | None) -> SDFGrid:
+    def compute() -> dict[str, np.ndarray]:
+        g = sdf_grid(vertices, faces, resolution=SDF_RESOLUTION)
+        return {"phi": g.phi.cpu().numpy(), "lower": g.lower.cpu().numpy(),
+                "upper": g.upper.cpu().numpy()}
+
+    v = vertices.detach()
+    if cache is None:
+        data = compute()
+    else:
+        key = content_key(v.cpu().numpy(), faces.cpu().numpy(), SDF_RESOLUTION)
+        data = cache.get_or_compute("sdf", key, compute)
+    as_t = {k: torch.as_tensor(a, dtype=v.dtype, device=v.device) for k, a in data.items()}
+    return SDFGrid(as_t["phi"], as_t["lower"], as_t["upper"])
+
+
+def grids_for_people(people: list[Person], cache) -> list[SDFGrid]:
+    return [_grid(p.body_proxy, p.proxy_faces, cache) for p in people]
+
+
+def grids_for_objects(objects: list[ObjectFit], cache) -> list[SDFGrid]:
+    return [_grid(o.vertices, o.faces, cache) for o in objects]
+
+
+def _candidates(inp, detections, k, settings: StageSettings, cache, tracker) -> list[Candidate]:
+    from recon.perception import make_inpainter, no_occlusion_indicator, refine_object_masks
+
+    det = detections[k]
+    others = [d.mask for j, d in enumerate(detections) if j != k]
+    if not settings.inpainting:
+        eta = no_occlusion_indicator(det.mask, others) if settings.objects.use_eta else None
+        return [Candidate((), det.mask, eta)]
+    occ = settings.occlusion
+    from recon.perception import ColourKeySegmenter
+
+    refinement = refine_object_masks(
+        inp.image, detections, k, ColourKeySegmenter(),
+        make_inpainter(occ["inpainter"], radius=occ["radius"]),
+        iou_threshold=float(occ["iou_threshold"]), max_occluders=int(occ["max_occluders"]),
+        dilate=int(occ["dilate"]), cache=cache)
+    out = []
+    for n, sub in enumerate(refinement.subsets):
+        if tracker is not None and n > 0:
+            tracker.log_image(f"objects/obj{k}/subset_{n}/inpainted", sub.inpainted)
+            if sub.refined_mask is not None:
+                tracker.log_masks(f"objects/obj{k}/subset_{n}/mask", [sub.refined_mask],
+                                  [det.category])
+        if sub.ok:
+            eta = sub.eta if settings.objects.use_eta else None
+            out.append(Candidate(sub.subset, sub.refined_mask, eta))
+        else:
+            log.info("%s: object %d subset %s skipped: %s", inp.name, k, sub.subset,
+                     sub.skip_reason)
+    return out
+
+
+def fit_objects(inp, detections, library, settings: StageSettings, cache, device, tracker
+                ) -> tuple[list[ObjectFit], StageRecord]:
+    """Stage 2 for every object detection whose category has exemplars."""
+    record = StageRecord("objects")
+    fits = []
+    for k, det in enumerate(detections):
+        if det.category == "person":
+            continue
+        if det.category not in library.categories:
+            log.warning("%s: no exemplars for category '%s'; object skipped", inp.name,
+                        det.category)
+            continue
+        candidates = _candidates(inp, detections, k, settings, cache, tracker)
+        if not candidates:
+            raise ReconError(f"{inp.name}: object {k} ({det.category}) has no usable target mask")
+        prior = library.scale_prior(det.category)
+        fit = fit_object(f"obj{k}", det.category,
+                         library.exemplars(det.category), candidates, det.mask, inp.camera,
+                         float(prior.mean), float(prior.std), settings.objects, record, device)
+        fits.append(fit)
+        if tracker is not None:
+            with torch.no_grad():
+                tracker.log_mesh(f"objects/{fit.id}", fit.world().cpu().numpy(),
+                                 fit.faces.cpu().numpy())
+    return fits, record
+
+
+def to_scene(inp, people: list[Person], objects: list[ObjectFit], model, stage: str,
+             initial: bool) -> Scene:
+    """The current state as a recon-scene/1 scene (visible masks from the detections)."""
+    instances = []
+    with torch.no_grad():
+        for p in people:
+            verts = p.world("full").cpu().numpy().astype(np.float32)
+            R, T, s = p.similarity()
+            instances.append(Instance(
+                p.id, "human", "person", verts, p.faces.cpu().numpy(), mask=p.mask,
+                bbox=mask_bbox(p.mask) if p.mask is not None else None,
+                meta={"rotation": R.cpu().tolist(), "translation": T.cpu().tolist(),
+                      "scale": float(s)}))
+        for o in objects:
+            instances.append(Instance(
+                o.id, "object", o.category, o.world().cpu().numpy().astype(np.float32),
+                o.faces.cpu().numpy(), mask=o.visible_mask, bbox=mask_bbox(o.visible_mask),
+                meta={"rotation": o.pose.rotation().cpu().tolist(),
+                      "translation": o.pose.translation().cpu().tolist(),
+                      "scale": float(o.pose.log_s.exp()), "exemplar": o.exemplar,
+                      "subset": list(o.subset), "fit_loss": o.loss}))
+    return Scene(inp.camera, instances, image=inp.image,
+                 meta={"stage": stage, "scene": inp.name, "initial": initial})
