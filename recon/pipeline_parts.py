@@ -157,7 +157,10 @@ def _candidates(inp, detections, k, settings: StageSettings, cache, tracker) -> 
     from recon.perception import make_inpainter, no_occlusion_indicator, refine_object_masks
 
     det = detections[k]
-    others = [d.mask for j, d in enumerate(detections) if j != k]
+    others = np.zeros_like(det.mask)
+    for j, d in enumerate(detections):
+        if j != k:
+            others |= d.mask
     if not settings.inpainting:
         eta = no_occlusion_indicator(det.mask, others) if settings.objects.use_eta else None
         return [Candidate((), det.mask, eta)]

@@ -51,7 +51,7 @@ def _skin(model) -> np.ndarray:
 def render_composed(composed: ComposedScene, model, rng: np.random.Generator) -> RenderedScene:
     cam = composed.camera
     verts = [torch.as_tensor(a.vertices, dtype=torch.float32) for a in composed.actors]
-    faces = [torch.as_tensor(a.faces, dtype=torch.int64) for a in composed.actors]
+    faces = [torch.tensor(a.faces, dtype=torch.int64) for a in composed.actors]
     with torch.no_grad():
         amodal = render_meshes(verts, faces, cam, settings=RenderSettings(), with_depth=False,
                                with_silhouette=False).coverage.cpu().numpy()

@@ -203,8 +203,8 @@ def fit_object(object_id: str, category: str, exemplars, candidates: list[Candid
     best_ex = None
     log_s = math.log(scale_mean)
     for ex in exemplars:
-        v = torch.as_tensor(np.asarray(ex.vertices), dtype=torch.float32, device=device)
-        faces = torch.as_tensor(np.asarray(ex.faces), dtype=torch.int64, device=device)
+        v = torch.tensor(np.asarray(ex.vertices), dtype=torch.float32, device=device)
+        faces = torch.tensor(np.asarray(ex.faces), dtype=torch.int64, device=device)
         extent = float(np.ptp(np.asarray(ex.vertices), axis=0).max())
         for cand in candidates:
             if cand.target.sum() == 0:
