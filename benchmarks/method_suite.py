@@ -69,7 +69,7 @@ def main() -> None:
     print(f"\n{len(folders)} scenes from {root}; torch threads {args.threads}")
     print("| method | " + " | ".join(KEYS) + " | colliding pairs % | vs independent |")
     print("|---" * (len(KEYS) + 3) + "|")
-    for method, (avg, times, total) in summary.items():
+    for method, (avg, _, _) in summary.items():
         rel = None
         if base and base["collide_pct"]:
             rel = 100.0 * (1 - avg["collide_pct"] / base["collide_pct"])

@@ -208,7 +208,8 @@ def occluded_object(ctx: Context, x: float, z: float) -> list[Actor]:
     two standing side by side."""
     category = str(ctx.rng.choice(["bench", "bicycle", "motorcycle"]))
     end_on = bool(ctx.rng.random() < 0.5)
-    yaw = (np.pi / 2 if end_on else 0.0) + ctx.rng.choice([0.0, np.pi]) + ctx.rng.uniform(-0.25, 0.25)
+    yaw = (np.pi / 2 if end_on else 0.0) + ctx.rng.choice([0.0, np.pi])
+    yaw += ctx.rng.uniform(-0.25, 0.25)
     obj = stand(ctx.object(category, yaw), ctx, x, z)
     front = z - ctx.rng.uniform(0.6, 1.0)
     people: list[Actor] = []

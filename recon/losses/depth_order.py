@@ -1,0 +1,92 @@
+"""Ordinal depth loss: where the observed front instance is not the rendered front instance.
+
+With per-instance rendered depth D (N, H, W), hard coverage C (N, H, W) and the observed instance
+map y (H, W) (index of the instance whose visible mask covers the pixel, -1 for none), the
+rendered front instance is ybar(p) = argmin_k {D_k(p) : C_k(p)} (-1 where nothing renders). A
+pixel is penalised when y(p) and ybar(p) are both set, differ, the observed instance renders
+there too (C_y(p)), and (y(p), ybar(p)) is an allowed pair:
+
+    L = sum_p softplus(min(D_y(p)(p) - D_ybar(p)(p), max_gap)) / (H * W)
+
+Every penalised pixel costs at least log 2 (the difference is positive there). ``max_gap``
+(PHOSA: 2) saturates the gradient beyond that depth gap; None leaves it unclamped. Dividing by the
+image's pixel count makes the loss the mean over the image, so a weight keeps its meaning when
+the optimisation runs at another resolution; ``reduction="sum"`` returns the plain sum.
+Pixels where the observed instance does not render are the silhouette loss's business.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import torch
+import torch.nn.functional as F
+from torch import Tensor
+
+from recon.errors import input_error
+from recon.losses._checks import check_shape, empty_zero
+
+
+def rendered_front(depth: Tensor, coverage: Tensor) -> Tensor:
+    """ybar: (H, W) long index of the nearest covering instance, -1 where none covers.
+
+    depth: (N, H, W); coverage: (N, H, W) bool. No gradient.
+    """
+    with torch.no_grad():
+        d = depth.detach().masked_fill(~coverage, torch.inf)
+        front = d.argmin(0)  # (H, W)
+        return front.masked_fill(~coverage.any(0), -1)
+
+
+def depth_order_loss(depth: Tensor, coverage: Tensor, observed: Tensor,
+                     pair_mask: Tensor | None = None, max_gap: float | None = None,
+                     reduction: Literal["image", "sum"] = "image") -> Tensor:
+    """The ordinal depth loss above; returns ().
+
+    depth: (N, H, W) rendered depth (any value where not covered, e.g. a far value);
+    coverage: (N, H, W) bool; observed: (H, W) long in [-1, N); pair_mask: optional (N, N) bool,
+    True where observed y in front of rendered ybar may be penalised (default: all pairs).
+    """
+    _check(depth, coverage, observed, pair_mask, max_gap, reduction)
+    n, h, w = depth.shape
+    if n == 0 or h * w == 0:
+        return empty_zero(depth)
+    observed = observed.long()
+    front = rendered_front(depth, coverage)  # (H, W)
+    seen = observed.clamp(min=0)
+    wrong = (observed >= 0) & (front >= 0) & (observed != front)
+    wrong &= coverage.gather(0, seen[None])[0]
+    if pair_mask is not None:
+        wrong &= pair_mask[seen, front.clamp(min=0)]
+    if not bool(wrong.any()):
+        return empty_zero(depth)
+    d_seen = depth.gather(0, seen[None])[0][wrong]  # (P,)
+    d_front = depth.gather(0, front.clamp(min=0)[None])[0][wrong]  # (P,)
+    gap = d_seen - d_front
+    if max_gap is not None:
+        gap = gap.clamp(max=max_gap)
+    total = F.softplus(gap).sum()
+    return total / (h * w) if reduction == "image" else total
+
+
+def _check(depth: Tensor, coverage: Tensor, observed: Tensor, pair_mask: Tensor | None,
+           max_gap: float | None, reduction: str) -> None:
+    check_shape("depth", depth, (None, None, None))
+    n, h, w = depth.shape
+    check_shape("coverage", coverage, (n, h, w), floating=False)
+    if coverage.dtype != torch.bool:
+        raise input_error(None, "coverage", coverage.dtype, "a bool tensor")
+    check_shape("observed", observed, (h, w), floating=False)
+    if observed.dtype not in (torch.int64, torch.int32):
+        raise input_error(None, "observed", observed.dtype, "an integer tensor (int64)")
+    if observed.numel() and (observed.min() < -1 or observed.max() >= n):
+        raise input_error(None, "observed", f"values in [{int(observed.min())}, "
+                          f"{int(observed.max())}]", f"instance indices in [-1, {n - 1}]")
+    if pair_mask is not None:
+        check_shape("pair_mask", pair_mask, (n, n), floating=False)
+        if pair_mask.dtype != torch.bool:
+            raise input_error(None, "pair_mask", pair_mask.dtype, "a bool tensor")
+    if max_gap is not None and not max_gap > 0:
+        raise input_error(None, "max_gap", max_gap, "a positive number or None")
+    if reduction not in ("image", "sum"):
+        raise input_error(None, "reduction", reduction, "'image' or 'sum'")

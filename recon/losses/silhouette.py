@@ -1,0 +1,144 @@
+"""Occlusion-aware silhouette loss (the paper's eq. 12) and PHOSA's off-screen penalty.
+
+With soft silhouettes S (B, H, W), target masks M (B, H, W) and no-occlusion indicators eta
+(B, H, W) (1 where the target is observable, 0 where another instance occludes it):
+
+    mask term  L_mask = mean_p (eta * S - M)^2
+    edge term  L_edge = mean_p E(eta * S)(p) * DT_M(p),   E(X) = maxpool_k(X) - X
+
+E is a soft band of k // 2 pixels just outside the rendered silhouette (PHOSA: k = 7) and DT_M
+the distance, in pixels, from each pixel to the target's own band (``edge_map``): a one-way
+chamfer from the rendered edge to the target edge, 0 at a perfect fit, optionally raised to a
+power (PHOSA: 0.5); see ``edge_distance_transform``.
+
+Normalisation: both terms are means over the H * W pixels of each item, so a weight keeps its
+meaning when the crop resolution changes (the edge term exactly so at power 1 with k scaled
+alike). Items are summed over the batch (``reduction="sum"``) or returned per item ("none", to
+pick the best of a batch of hypotheses). The total is L_mask + edge_weight * L_edge; passing
+``edge_dt=None`` drops the edge term (joint stage). The plain masked L2 of the no_occ_sil
+ablation is ``visible=None`` (eta = 1) with ``edge_dt=None``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from scipy import ndimage
+from torch import Tensor
+
+from recon.errors import input_error
+from recon.losses._checks import check_shape
+
+
+@dataclass(frozen=True)
+class SilhouetteTerms:
+    """The named terms: () each for reduction "sum", (B,) for "none"."""
+
+    mask: Tensor
+    edge: Tensor
+
+    def total(self, edge_weight: float = 1.0) -> Tensor:
+        return self.mask + edge_weight * self.edge
+
+
+def edge_map(mask: np.ndarray, kernel: int = 7) -> np.ndarray:
+    """Edge band of a mask, as the loss sees edges: the pixels outside the mask within the
+    ``kernel`` x ``kernel`` window of a mask pixel, i.e. where maxpool_k(M) - M > 0 (PHOSA). A
+    perfectly fitting rendered silhouette has exactly this band, so the edge term is 0 there.
+
+    mask: (H, W) bool-like. Returns (H, W) bool.
+    """
+    m = np.asarray(mask).astype(bool)
+    if m.ndim != 2:
+        raise input_error(None, "mask", m.shape, "a 2-D (H, W) mask")
+    _check_kernel(kernel)
+    return ndimage.maximum_filter(m, size=kernel, mode="constant", cval=False) & ~m
+
+
+def edge_distance_transform(mask: np.ndarray, kernel: int = 7, power: float = 1.0,
+                            device: torch.device | str | None = None,
+                            dtype: torch.dtype = torch.float32) -> Tensor:
+    """DT_M: Euclidean distance in pixels from each pixel to the nearest pixel of
+    ``edge_map(mask, kernel)``, raised to ``power`` (PHOSA: 0.5). A mask without an edge band
+    (empty, or covering the whole image) gives zeros.
+
+    mask: (H, W) bool-like. Returns (H, W) tensor.
+    """
+    if not power > 0:
+        raise input_error(None, "power", power, "a positive number")
+    edges = edge_map(mask, kernel)
+    if not edges.any():
+        return torch.zeros(edges.shape, dtype=dtype, device=device)
+    dt = ndimage.distance_transform_edt(~edges) ** power
+    return torch.as_tensor(dt, dtype=dtype, device=device)
+
+
+def occlusion_aware_silhouette(silhouette: Tensor, target: Tensor, visible: Tensor | None = None,
+                               edge_dt: Tensor | None = None, kernel: int = 7,
+                               reduction: Literal["sum", "none"] = "sum") -> SilhouetteTerms:
+    """The mask and edge terms above.
+
+    silhouette: (B, H, W) soft silhouettes in [0, 1]; target: (B, H, W) masks (float or bool);
+    visible: (B, H, W) eta (float or bool; None = 1); edge_dt: (B, H, W) DT of each target's edge
+    (None drops the edge term); kernel: odd max-pool size.
+    """
+    check_shape("silhouette", silhouette, (None, None, None))
+    shape = tuple(silhouette.shape)
+    target = _as_float("target", target, shape, silhouette)
+    eta = None if visible is None else _as_float("visible", visible, shape, silhouette)
+    if reduction not in ("sum", "none"):
+        raise input_error(None, "reduction", reduction, "'sum' or 'none'")
+    _check_kernel(kernel)
+    dt = None if edge_dt is None else _as_float("edge_dt", edge_dt, shape, silhouette)
+    none = silhouette[:, :0, :0].sum((1, 2))  # (B,) exact zeros that keep the graph
+    mask = edge = none
+    if silhouette.numel():
+        s = silhouette if eta is None else eta * silhouette  # (B, H, W)
+        mask = ((s - target) ** 2).mean((1, 2))  # (B,)
+        if dt is not None:
+            band = F.max_pool2d(s[:, None], kernel, stride=1, padding=kernel // 2)[:, 0] - s
+            edge = (band * dt).mean((1, 2))  # (B,)
+    if reduction == "sum":
+        return SilhouetteTerms(mask.sum(), edge.sum())
+    return SilhouetteTerms(mask, edge)
+
+
+def offscreen_penalty(points: Tensor, K: Tensor, width: int, height: int, far: float = 100.0,
+                      near: float = 1e-3, reduction: Literal["sum", "none"] = "sum") -> Tensor:
+    """PHOSA's off-screen penalty for camera-frame vertices (OpenCV: z forward).
+
+    Per vertex: relu(|x_n| - 1) + relu(|y_n| - 1) for the projection in normalised image
+    coordinates ([-1, 1] across the image's pixel extent), counted for vertices in front of the
+    ``near`` plane only, plus relu(near - z) (behind the camera) + relu(z - far). Summed over the
+    vertices of each item. points: (B, V, 3) or (V, 3); K: (3, 3). Returns () or (B,) ("none").
+    """
+    if points.ndim == 2:
+        points = points[None]
+    check_shape("points", points, (None, None, 3))
+    check_shape("K", K, (3, 3))
+    if reduction not in ("sum", "none"):
+        raise input_error(None, "reduction", reduction, "'sum' or 'none'")
+    z = points[..., 2]  # (B, V)
+    front = z > near
+    uvw = points @ K.to(points.dtype).T  # (B, V, 3)
+    uv = uvw[..., :2] / torch.where(front, z, torch.ones_like(z))[..., None]
+    size = torch.tensor([width, height], dtype=points.dtype, device=points.device)
+    norm = (2 * uv + 1) / size - 1  # (B, V, 2): pixel extent [-0.5, W - 0.5] -> [-1, 1]
+    side = (F.relu(norm.abs() - 1).sum(-1) * front).sum(-1)
+    depth = (F.relu(near - z) + F.relu(z - far)).sum(-1)
+    out = side + depth  # (B,)
+    return out.sum() if reduction == "sum" else out
+
+
+def _as_float(name: str, x: Tensor, shape: tuple[int, ...], like: Tensor) -> Tensor:
+    check_shape(name, x, shape, floating=False)
+    return x.to(like.dtype)
+
+
+def _check_kernel(kernel: int) -> None:
+    if isinstance(kernel, bool) or not isinstance(kernel, int) or kernel < 3 or kernel % 2 == 0:
+        raise input_error(None, "kernel", kernel, "an odd int >= 3")

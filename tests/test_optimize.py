@@ -1,0 +1,102 @@
+"""The optimisation stages on known answers: an object's own mask gives back its pose; two
+people planted inside each other end apart; non-finite terms stop a stage by name."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import roma
+import torch
+
+from recon.errors import ReconError
+from recon.objects import load_library
+from recon.optimize.common import StageRecord, check_parameters, weighted_total
+from recon.optimize.humans import HumanStageSettings, optimise_humans
+from recon.optimize.objects import Candidate, ObjectStageSettings, fit_object
+from recon.optimize.state import Person
+from recon.render import render_meshes, scene_visibility
+from recon.scene import Camera, Instance, Scene
+
+CAM = Camera.default(640, 480)
+
+
+def _rotation_error_deg(a: np.ndarray, b: np.ndarray) -> float:
+    cos = (np.trace(a.T @ b) - 1) / 2
+    return math.degrees(math.acos(np.clip(cos, -1, 1)))
+
+
+def test_object_stage_recovers_a_known_pose():
+    torch.manual_seed(0)
+    ex = load_library().get("bench/park")
+    R = roma.rotvec_to_rotmat(torch.tensor([0.15, 0.6, 0.0]))
+    t = torch.tensor([0.3, 0.6, 5.0])
+    v = torch.tensor(ex.vertices)
+    world = v @ R.T + t
+    with torch.no_grad():
+        mask = render_meshes([world], torch.tensor(ex.faces), CAM,
+                             with_depth=False).coverage[0].numpy()
+    record = StageRecord("objects")
+    fit = fit_object("o0", "bench", [ex], [Candidate((), mask, None)], mask, CAM, 1.0, 0.25,
+                     ObjectStageSettings(), record, "cpu")
+    err = _rotation_error_deg(fit.pose.rotation().numpy(), R.numpy())
+    t_err = float(torch.linalg.norm(fit.pose.translation() - t))
+    assert err < 10.0, err
+    assert t_err < 0.05 * float(t[2]), t_err
+
+
+def _people(model, gap: float) -> list[Person]:
+    from recon.bodies import BodyParams
+
+    people = []
+    pose = model.pose_from_dict({})
+    with torch.no_grad():
+        body = model.articulate(BodyParams(pose=pose))
+    for k, x in enumerate((-gap / 2, gap / 2)):
+        people.append(Person(id=f"h{k}", body_full=body.vertices[0],
+                             body_proxy=body.proxy_vertices[0], faces=model.faces,
+                             proxy_faces=model.proxy_faces, R0=torch.eye(3),
+                             t0=torch.tensor([x, 0.2, 4.0 + 0.05 * k]), mask=None,
+                             part_ids=dict(model.proxy_part_vertices)))
+    return people
+
+
+def test_human_stage_removes_a_planted_interpenetration():
+    from eval import metrics
+    from recon.bodies import load_body_model
+    from recon.pipeline_parts import grids_for_people
+
+    model = load_body_model("anny")
+    people = _people(model, gap=0.25)  # rest arms reach ~0.5 m sideways: deep overlap
+    with torch.no_grad():
+        verts = [p.world("full") for p in people]
+        vis = scene_visibility(render_meshes(verts, [model.faces] * 2, CAM)).instance.numpy()
+    for k, p in enumerate(people):
+        p.mask = vis == k
+
+    def scene() -> Scene:
+        with torch.no_grad():
+            return Scene(CAM, [Instance(p.id, "human", "person", p.world("full").numpy(),
+                                        p.faces.numpy(), mask=p.mask) for p in people])
+
+    before = metrics.score_scene(scene())
+    assert before["n_colliding_H"] == 1
+    record = optimise_humans(people, grids_for_people(people, None), CAM,
+                             HumanStageSettings(iterations=80, lr=0.02))
+    after = metrics.score_scene(scene())
+    assert after["n_colliding_H"] == 0, after["H-pen_max_cm"]
+    assert record.history["h_collision"][-1] < 0.1 * record.history["h_collision"][0]
+
+
+def test_non_finite_term_names_the_term():
+    terms = {"h_collision": torch.tensor(1.0), "h_depth": torch.tensor(float("nan"))}
+    with pytest.raises(ReconError, match="'h_depth' is not finite"):
+        weighted_total(terms, {"h_collision": 1.0, "h_depth": 1.0}, "humans")
+    with pytest.raises(ReconError, match="non-finite"):
+        check_parameters([torch.tensor([0.0, float("inf")])], "joint")
+
+
+def test_zero_weights_leave_nothing_to_optimise():
+    with pytest.raises(ReconError, match="weight 0"):
+        weighted_total({"h_depth": torch.tensor(1.0)}, {"h_depth": 0.0}, "humans")
