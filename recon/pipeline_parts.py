@@ -88,13 +88,14 @@ def _box_iou(a, b) -> float:
 
 
 def match_people(humans, detections) -> dict[str, int]:
-    """Regressor outputs to person detections, greedily by box IoU (IoU > 0.3)."""
+    """Regressor outputs to person detections, greedily by box IoU (IoU > 0.1: heavily
+    occluded people keep only part of their box)."""
     people = [k for k, d in enumerate(detections) if d.category == "person"]
     pairs = sorted(((_box_iou(h.bbox, detections[k].bbox), h.id, k)
                     for h in humans for k in people), reverse=True)
     out, used = {}, set()
     for iou, hid, k in pairs:
-        if iou > 0.3 and hid not in out and k not in used:
+        if iou > 0.1 and hid not in out and k not in used:
             out[hid] = k
             used.add(k)
     return out

@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 import torch
 
-from recon.bodies import load_body_model
 from recon.data.generate import generate_suite
 from recon.data.humans_json import read_humans
 from recon.data.regressor import simulate_regressor
@@ -20,8 +19,8 @@ from recon.scene_io import read_scene
 
 
 @pytest.fixture(scope="module")
-def model():
-    return load_body_model("anny")
+def model(body_model):
+    return body_model
 
 
 @pytest.fixture(scope="module")

@@ -1,0 +1,82 @@
+"""Generate the default suite and measure what its initialisation gets wrong.
+
+    python benchmarks/synth_suite.py [--out DIR] [--count 24] [--seed 1]
+
+Prints the generation time and peak memory, then, at initialisation — every person placed
+from the simulated regressor output (depth f / sigma), objects at their true pose — the
+share of candidate human-human and human-object pairs that interpenetrate (deeper than
+1 cm) and the share of contested pixels in the wrong depth order. These are the errors the
+method must remove (``benchmarks/method_suite.py`` scores the methods themselves).
+"""
+
+from __future__ import annotations
+
+import argparse
+import resource
+import tempfile
+import time
+from pathlib import Path
+
+import torch
+
+from eval import metrics
+from recon.bodies import load_body_model
+from recon.data.generate import generate_suite
+from recon.data.suite import SUITE_COUNT, SUITE_SEED
+from recon.objects import load_library
+from recon.pipeline import load_scene_input
+from recon.pipeline_parts import build_people, detect
+from recon.scene import Instance, Scene
+
+
+def initial_scene(folder: Path, model) -> Scene:
+    """People from the regressor output, objects from the ground truth."""
+    from recon.config import compose_config
+
+    inp = load_scene_input(folder)
+    detections = detect(inp, compose_config(["tracker=none"]))
+    people = build_people(inp, detections, model, "cpu")
+    instances = []
+    with torch.no_grad():
+        for p in people:
+            instances.append(Instance(p.id, "human", "person", p.world("full").numpy(),
+                                      p.faces.numpy(), mask=inp.gt.get(p.id).mask))
+    instances += inp.gt.objects()
+    return Scene(inp.camera, instances, image=inp.image)
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--out", type=Path, default=None)
+    p.add_argument("--count", type=int, default=SUITE_COUNT)
+    p.add_argument("--seed", type=int, default=SUITE_SEED)
+    args = p.parse_args()
+    torch.set_num_threads(1)
+    out = args.out or Path(tempfile.mkdtemp(prefix="synth-suite-"))
+    model = load_body_model("anny")
+    library = load_library()
+    start = time.perf_counter()
+    folders = generate_suite(out, args.seed, args.count, None, model, library)
+    took = time.perf_counter() - start
+    print(f"generated {len(folders)} scenes into {out} in {took:.1f} s "
+          f"({took / len(folders):.2f} s per scene, 1 torch thread)")
+    rows = [metrics.score_scene(initial_scene(f, model), gt=load_scene_input(f).gt)
+            for f in folders]
+    for family in ("H", "HO"):
+        pairs = sum(r[f"n_pairs_{family}"] or 0 for r in rows)
+        hits = sum(r[f"n_colliding_{family}"] or 0 for r in rows)
+        avg = metrics.average_over_images(rows)
+        col, depth = avg[f"E_{family}-col"], avg[f"E_{family}-depth"]
+        print(f"{family:2s}: {pairs} candidate pairs, {hits} interpenetrate "
+              f"({100 * hits / max(1, pairs):.1f} %); E_{family}-col {_f(col)} %, "
+              f"E_{family}-depth {_f(depth)} % (mean over images)")
+    print(f"PCDR at initialisation {_f(metrics.average_over_images(rows)['PCDR'])} %")
+    print(f"peak RSS {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")
+
+
+def _f(v) -> str:
+    return "n/a" if v is None else f"{v:.1f}"
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,2 @@
+name: no_occ_sil
+occ_sil: false

@@ -1,0 +1,3 @@
+model: anny
+topology: default
+collision_topology: notoes_collapse5pc

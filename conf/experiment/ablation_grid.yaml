@@ -1,0 +1,12 @@
+# @package _global_
+# recon-run -m experiment=ablation_grid : every ablation x tau in {0.1, 0.3, 0.5} (15 jobs).
+defaults:
+  - override /method: ours
+
+name: ablation_grid
+
+hydra:
+  sweeper:
+    params:
+      ablation: glob(*)
+      occlusion.iou_threshold: 0.1,0.3,0.5

@@ -1,0 +1,5 @@
+iou_threshold: 0.3   # tau
+max_occluders: 4
+inpainter: telea     # telea | ns | biharmonic
+dilate: 2
+radius: 5

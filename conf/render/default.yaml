@@ -1,0 +1,3 @@
+resolution: 256
+far: 100.0
+crop_expansion: 0.3

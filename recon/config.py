@@ -1,0 +1,289 @@
+"""Structured configs: the schema of every config group, its registration and validation.
+
+The YAML files under ``conf/`` are the options; the dataclasses here are their schema. Hydra
+checks types and unknown keys when it composes; :func:`validate` then checks the meaning
+(known method and ablation names, thresholds in range) and raises :class:`ReconError`
+naming the key, the value and what was expected.
+
+:func:`ablated_weights` and :func:`object_fit_options` are how the stages apply an ablation:
+the ablation is a set of flags multiplied into the method's weights.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from hydra.core.config_store import ConfigStore
+from omegaconf import MISSING, DictConfig, OmegaConf
+
+from recon.errors import input_error
+
+CONFIG_DIR = Path(__file__).resolve().parents[1] / "conf"
+METHODS = ("ours", "phosa", "independent")
+ABLATIONS = ("full", "no_collision", "no_depth", "no_interaction", "no_occ_sil")
+DETECTORS = ("colour_key", "coco")
+BODY_MODELS = ("anny", "smplx")
+INPAINTERS = ("telea", "ns", "biharmonic")
+DEVICES = ("cpu", "cuda", "auto")
+TRACKERS = ("rerun", "none")
+HUMAN_DOF = ("rotation", "translation", "scale")
+
+
+@dataclass
+class DataConfig:
+    root: str | None = None  # a folder of scene folders; null = the built-in suite
+    suite: str = "synth-v1"  # name of the built-in suite used when root is null
+    limit: int | None = None  # take the first N scenes (sorted by name)
+    scenes: list[str] | None = None  # keep only these scene names
+    detector: str = "colour_key"  # colour_key | coco
+    detections: str = "detections.json"  # per-scene COCO results file (detector=coco)
+
+
+@dataclass
+class BodyConfig:
+    model: str = "anny"  # anny | smplx
+    topology: str = "default"  # mesh topology of the body model
+    collision_topology: str = "notoes_collapse5pc"  # watertight low-res proxy for collisions
+    model_path: str | None = None  # folder of the SMPL-X model files (model=smplx)
+
+
+@dataclass
+class HumanWeights:
+    collision: float = 1.0
+    depth: float = 1.0
+    interaction: float = 1.0
+    scale_prior: float = 100.0
+
+
+@dataclass
+class HumansStage:
+    enabled: bool = True
+    iterations: int = 100
+    lr: float = 0.01
+    optimise: list[str] = field(default_factory=lambda: ["rotation", "translation", "scale"])
+    weights: HumanWeights = field(default_factory=HumanWeights)
+
+
+@dataclass
+class ObjectsStage:
+    exemplars: int = 1  # exemplar meshes tried per category
+    hypotheses: int = 64  # random initial rotations per exemplar
+    iterations: int = 50
+    lr: float = 0.01
+    resolution: int = 256  # silhouette crop size in pixels
+    inpainting: bool = True  # fit on inpainted occluder subsets
+    eta: bool = True  # no-occlusion indicator in the masked L2
+    edge_weight: float = 0.5  # chamfer term on mask edges
+
+
+@dataclass
+class JointWeights:
+    h_collision: float = 1.0
+    h_depth: float = 1.0
+    h_interaction: float = 1.0
+    ho_collision: float = 1.0
+    ho_depth: float = 1.0
+    ho_interaction: float = 20.0
+    ho_interaction_fine: float = 50.0
+    occ_sil: float = 10.0
+    scale_prior: float = 100.0
+
+
+@dataclass
+class JointStage:
+    enabled: bool = True
+    iterations: int = 200
+    lr: float = 0.005
+    optimise_humans: list[str] = field(default_factory=lambda: ["translation", "scale"])
+    weights: JointWeights = field(default_factory=JointWeights)
+
+
+@dataclass
+class MethodConfig:
+    name: str = MISSING
+    humans: HumansStage = field(default_factory=HumansStage)
+    objects: ObjectsStage = field(default_factory=ObjectsStage)
+    joint: JointStage = field(default_factory=JointStage)
+
+
+@dataclass
+class AblationConfig:
+    name: str = "full"
+    collision: bool = True  # human-human and human-object collision terms
+    depth: bool = True  # depth-ordering terms
+    interaction: bool = True  # interaction terms (coarse and fine)
+    occ_sil: bool = True  # occlusion-aware silhouette (inpainting, edge term, eta)
+
+
+@dataclass
+class OcclusionConfig:
+    iou_threshold: float = 0.3  # tau: box IoU above which an instance occludes an object
+    max_occluders: int = 4  # at most 2**max_occluders subsets per object
+    inpainter: str = "telea"  # telea | ns | biharmonic
+    dilate: int = 2  # pixels the occluder mask grows before inpainting
+    radius: int = 5  # inpainting radius in pixels
+
+
+@dataclass
+class OptimConfig:
+    device: str = "auto"  # cpu | cuda | auto
+    threads: int = 1  # torch CPU threads per job
+    seed: int = 0
+
+
+@dataclass
+class RenderConfig:
+    resolution: int = 256  # long side of the image the losses render at
+    far: float = 100.0  # depth of background pixels
+    crop_expansion: float = 0.3  # object crops: square box grown by this fraction
+
+
+@dataclass
+class TrackerConfig:
+    kind: str = "rerun"  # rerun | none
+    log_every: int = 10  # meshes are logged every log_every iterations
+    app_id: str = "recon"
+
+
+@dataclass
+class CacheConfig:
+    dir: str = MISSING
+    enabled: bool = True
+
+
+@dataclass
+class Config:
+    name: str = "sweep"  # multirun folder: multirun/<name>
+    data: DataConfig = field(default_factory=DataConfig)
+    body: BodyConfig = field(default_factory=BodyConfig)
+    method: MethodConfig = field(default_factory=MethodConfig)
+    ablation: AblationConfig = field(default_factory=AblationConfig)
+    occlusion: OcclusionConfig = field(default_factory=OcclusionConfig)
+    optim: OptimConfig = field(default_factory=OptimConfig)
+    render: RenderConfig = field(default_factory=RenderConfig)
+    tracker: TrackerConfig = field(default_factory=TrackerConfig)
+    cache: CacheConfig = field(default_factory=CacheConfig)
+
+
+def register_configs() -> None:
+    """Register the schema with Hydra's ConfigStore (idempotent).
+
+    ``conf/config.yaml`` starts from ``recon_schema``, so every group option merges into a
+    typed node: a typo in a key or a wrong type fails at composition.
+    """
+    ConfigStore.instance().store(name="recon_schema", node=Config)
+
+
+def compose_config(overrides: Sequence[str] = (), *,
+                   return_hydra_config: bool = False) -> DictConfig:
+    """The job config ``recon-run <overrides>`` would get, composed with Hydra's compose API
+    (for notebooks, scripts and tests); not validated (see :func:`validate`)."""
+    from hydra import compose, initialize_config_dir
+
+    register_configs()
+    with initialize_config_dir(config_dir=str(CONFIG_DIR), version_base="1.3"):
+        return compose("config", overrides=list(overrides),
+                       return_hydra_config=return_hydra_config)
+
+
+def _check_choice(key: str, value: Any, allowed: tuple[str, ...]) -> None:
+    if value not in allowed:
+        raise input_error("config", key, value, "one of " + ", ".join(allowed))
+
+
+def _check_range(key: str, value: Any, lo: float, hi: float | None = None) -> None:
+    ok = isinstance(value, int | float) and value >= lo and (hi is None or value <= hi)
+    if not ok:
+        expected = f"a number in [{lo}, {hi}]" if hi is not None else f"a number >= {lo}"
+        raise input_error("config", key, value, expected)
+
+
+def validate(cfg: DictConfig) -> None:
+    """Check the meaning of a composed config; raise ReconError naming the first bad key."""
+    _check_choice("method.name", cfg.method.name, METHODS)
+    _check_choice("ablation.name", cfg.ablation.name, ABLATIONS)
+    _check_choice("data.detector", cfg.data.detector, DETECTORS)
+    _check_choice("body.model", cfg.body.model, BODY_MODELS)
+    _check_choice("occlusion.inpainter", cfg.occlusion.inpainter, INPAINTERS)
+    _check_choice("optim.device", cfg.optim.device, DEVICES)
+    _check_choice("tracker.kind", cfg.tracker.kind, TRACKERS)
+    _check_range("occlusion.iou_threshold", cfg.occlusion.iou_threshold, 0.0, 1.0)
+    _check_range("occlusion.max_occluders", cfg.occlusion.max_occluders, 0, 8)
+    _check_range("occlusion.dilate", cfg.occlusion.dilate, 0)
+    _check_range("occlusion.radius", cfg.occlusion.radius, 1)
+    _check_range("optim.threads", cfg.optim.threads, 1)
+    _check_range("tracker.log_every", cfg.tracker.log_every, 1)
+    _check_range("render.resolution", cfg.render.resolution, 16)
+    _check_range("render.far", cfg.render.far, 1e-3)
+    if cfg.data.limit is not None:
+        _check_range("data.limit", cfg.data.limit, 1)
+    if cfg.body.model == "smplx" and not cfg.body.model_path:
+        raise input_error("config", "body.model_path", cfg.body.model_path,
+                          "the folder of the SMPL-X model files when body.model=smplx")
+    for stage in ("humans", "objects", "joint"):
+        node = cfg.method[stage]
+        _check_range(f"method.{stage}.iterations", node.iterations, 0)
+        _check_range(f"method.{stage}.lr", node.lr, 0.0)
+    for key, dofs in (("method.humans.optimise", cfg.method.humans.optimise),
+                      ("method.joint.optimise_humans", cfg.method.joint.optimise_humans)):
+        for dof in dofs:
+            _check_choice(key, dof, HUMAN_DOF)
+    for stage in ("humans", "joint"):
+        for term, weight in cfg.method[stage].weights.items():
+            _check_range(f"method.{stage}.weights.{term}", weight, 0.0)
+    _check_range("method.objects.hypotheses", cfg.method.objects.hypotheses, 1)
+    _check_range("method.objects.exemplars", cfg.method.objects.exemplars, 1)
+    _check_range("method.objects.edge_weight", cfg.method.objects.edge_weight, 0.0)
+
+
+# Which ablation flag switches each weight off; weights not listed are never ablated.
+_ABLATION_OF_TERM = {
+    "collision": "collision", "h_collision": "collision", "ho_collision": "collision",
+    "depth": "depth", "h_depth": "depth", "ho_depth": "depth",
+    "interaction": "interaction", "h_interaction": "interaction",
+    "ho_interaction": "interaction", "ho_interaction_fine": "interaction",
+}  # occ_sil is not a weight flag: no_occ_sil changes the term's form (object_fit_options)
+
+
+def ablated_weights(weights: Mapping[str, float], ablation: Mapping[str, Any]) -> dict[str, float]:
+    """The stage's loss weights with the ablation's flags multiplied in (off -> 0).
+
+    ``weights`` is ``cfg.method.<stage>.weights``, ``ablation`` is ``cfg.ablation``. A stage
+    skips terms whose weight is 0, so an ablated term costs nothing.
+    """
+    out = {}
+    for term, weight in weights.items():
+        flag = _ABLATION_OF_TERM.get(term)
+        keep = True if flag is None else bool(ablation[flag])
+        out[term] = float(weight) if keep else 0.0
+    return out
+
+
+@dataclass(frozen=True)
+class ObjectFitOptions:
+    """How the object stage fits silhouettes once the ablation is applied."""
+
+    inpainting: bool
+    eta: bool
+    edge_weight: float
+
+
+def object_fit_options(cfg: DictConfig) -> ObjectFitOptions:
+    """``no_occ_sil`` fits on the occluded mask with a plain masked L2: no inpainting, no
+    edge term, no eta."""
+    objects = cfg.method.objects
+    if not cfg.ablation.occ_sil:
+        return ObjectFitOptions(inpainting=False, eta=False, edge_weight=0.0)
+    return ObjectFitOptions(inpainting=bool(objects.inpainting), eta=bool(objects.eta),
+                            edge_weight=float(objects.edge_weight))
+
+
+def to_yaml(cfg: DictConfig) -> str:
+    """The resolved config as YAML, without Hydra's own node."""
+    container = OmegaConf.to_container(cfg, resolve=True)
+    assert isinstance(container, dict)
+    container.pop("hydra", None)
+    return OmegaConf.to_yaml(OmegaConf.create(container))
