@@ -1,0 +1,59 @@
+"""``recon-report``: a markdown report of a sweep, with pictures.
+
+    recon-report multirun/sweep                          # multirun/sweep/report.md
+    recon-report multirun/sweep -o reports/example/report.md --pictures 2
+
+The PNGs go to a folder beside the report (``report_files/`` for ``report.md``) and are
+linked by relative paths, so the report and its folder can be moved together.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from eval.report.ablation import BASES
+from eval.report.document import ReportOptions, write_report
+from recon.errors import ReconError
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="recon-report",
+        description="Write a markdown report of a sweep (or one job folder): what was run, "
+                    "Table 1 (metrics per job), Table 3 (ablations against full, with an "
+                    "automatic proxy-judge forced choice), a τ plot, loss curves, "
+                    "init-vs-final pictures, timings and failed jobs.")
+    parser.add_argument("sweep", help="sweep folder (multirun/<name>) or one job folder")
+    parser.add_argument("-o", "--output", help="report file, .md (default SWEEP/report.md)")
+    parser.add_argument("--pictures", type=int, default=3, metavar="N",
+                        help="scenes with init-vs-final pictures (default 3; 0 for none)")
+    parser.add_argument("--picture-size", type=int, default=384, metavar="PX",
+                        help="size in pixels of each rendered view (default 384)")
+    parser.add_argument("--judge", choices=sorted(BASES), default="E-metrics",
+                        help="what the proxy judge decides by (default E-metrics)")
+    parser.add_argument("--seed", type=int, default=0,
+                        help="seed of the proxy-judge trials' side assignment (default 0)")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    if args.pictures < 0 or args.picture_size < 8:
+        print("recon-report: error: --pictures must be >= 0 and --picture-size >= 8 "
+              f"(got {args.pictures}, {args.picture_size})", file=sys.stderr)
+        return 2
+    options = ReportOptions(args.pictures, args.picture_size, args.judge, args.seed)
+    try:
+        report = write_report(args.sweep, args.output, options)
+    except ReconError as err:
+        print(f"recon-report: error: {err}", file=sys.stderr)
+        return 2
+    for problem in report.problems:
+        print(f"recon-report: warning: {problem}", file=sys.stderr)
+    print(f"wrote {report.path} and {len(report.files)} files beside it")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

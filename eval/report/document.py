@@ -1,0 +1,213 @@
+"""Assemble a sweep's markdown report and the PNGs in the folder beside it."""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+from datetime import datetime
+from pathlib import Path
+from urllib.parse import quote
+
+from eval.aggregate import Job, SweepTable, load_sweep
+from eval.forced_choice import write_responses
+from eval.metrics import METRIC_DESCRIPTIONS
+from eval.report import ablation, plots, tables
+from eval.report.pictures import picture_scenes, scene_pictures
+from recon.errors import ReconError
+
+DEFAULT_TAU = 0.3
+RESPONSES_FILE = "proxy_responses.csv"
+
+
+@dataclass(frozen=True)
+class ReportOptions:
+    pictures: int = 3  # scenes with init-vs-final pictures (0: none)
+    picture_size: int = 384
+    judge_basis: str = "E-metrics"  # see eval.report.ablation.BASES
+    seed: int = 0  # side assignment of the proxy-judge trials
+
+
+@dataclass(frozen=True)
+class Report:
+    path: Path
+    files: tuple[Path, ...]  # PNGs and the proxy responses, in the files folder
+    problems: tuple[str, ...]
+
+
+def files_folder(output: Path) -> Path:
+    return output.with_name(f"{output.stem}_files")
+
+
+def representative_job(sweep: SweepTable) -> Job | None:
+    """The job pictures and loss curves come from: ``full`` of method ``ours`` at the τ
+    nearest 0.3 when there is one, else the usable job with the most ok scenes."""
+    jobs = tables.usable_jobs(sweep)
+    if not jobs:
+        return None
+
+    def rank(j: Job) -> tuple:
+        tau = abs(j.tau - DEFAULT_TAU) if j.tau is not None else math.inf
+        return (j.ablation != "full", j.method != "ours", tau,
+                -sum(s.status == "ok" for s in j.scenes), j.name)
+
+    return min(jobs, key=rank)
+
+
+def _link(path: Path, base: Path) -> str:
+    """``path`` relative to the report's folder, as a URL path (spaces and the like quoted)."""
+    return quote(Path(os.path.relpath(path, base)).as_posix())
+
+
+def _joined(values: set, limit: int | None = None) -> str:
+    shown = sorted(str(v) for v in values if v is not None)
+    if limit is not None and len(shown) > limit:
+        shown = shown[:limit] + [f"… {len(shown) - limit} more"]
+    return ", ".join(shown) if shown else "n/a"
+
+
+def header(sweep: SweepTable, generated: str) -> str:
+    jobs = sweep.jobs
+    states = {s: sum(j.status == s for j in jobs) for s in ("ok", "partial", "failed")}
+    other = len(jobs) - sum(states.values())
+    scenes = {s.name for j in jobs for s in j.scenes} | set(sweep.table["scene"])
+    taus = {f"{j.tau:g}" for j in jobs if j.tau is not None}
+    lines = [f"# Sweep report: `{sweep.root.resolve().name}`", "",
+             f"Generated {generated} from `{sweep.root}`.", "", "## What was run", "",
+             f"- jobs: {len(jobs)} ({states['ok']} ok, {states['partial']} partial, "
+             f"{states['failed']} failed" + (f", {other} other" if other else "") + ")",
+             f"- scenes: {len(scenes)} ({_joined(scenes, limit=12)})",
+             f"- methods: {_joined({j.method for j in jobs})}",
+             f"- ablations: {_joined({j.ablation for j in jobs})}",
+             f"- τ (occlusion.iou_threshold): {_joined(taus)}",
+             f"- seeds (optim.seed): {_joined({j.seed for j in jobs})}",
+             f"- code version: {_joined({j.code_version for j in jobs})}", "",
+             "Command line" + ("s" if len(sweep.commands) > 1 else "") +
+             " (from Hydra's saved overrides):", "", "```sh", *sweep.commands, "```", ""]
+    versions: dict[str, set] = {}
+    for j in jobs:
+        for package, version in j.versions.items():
+            versions.setdefault(package, set()).add(version or "not installed")
+    if versions:
+        lines += ["| package | version |", "|---|---|"]
+        lines += [f"| {p} | {_joined(v)} |" for p, v in versions.items()]
+        lines.append("")
+    lines += ["### Jobs", "", tables.job_table(sweep)]
+    return "\n".join(lines)
+
+
+def _ablation_section(sweep: SweepTable, folder: Path, options: ReportOptions,
+                      files: list[Path]) -> str:
+    rows, notes = ablation.ablation_rows(sweep, options.judge_basis, options.seed)
+    text = ["## Table 3: ablations against `full`", "",
+            ablation.ablation_table(rows, options.judge_basis, options.seed)]
+    responses = ablation.all_responses(rows)
+    if responses:
+        path = write_responses(responses, _mkdir(folder) / RESPONSES_FILE)
+        files.append(path)
+        text += [f"The automatic judgements are saved as a responses file: "
+                 f"`{_link(path, folder.parent)}` (rater `proxy:{options.judge_basis}`).", ""]
+    text += [f"- {n}" for n in notes]
+    return "\n".join(text) + "\n"
+
+
+def _tau_section(sweep: SweepTable, folder: Path, files: list[Path]) -> str:
+    path = folder / "tau_sweep.png"
+    metrics = plots.tau_plot(sweep, path)
+    if metrics is None:
+        taus = ", ".join(f"{t:g}" for t in plots.tau_values(sweep)) or "none"
+        return ("## τ sweep\n\nFewer than two τ values among the jobs with results "
+                f"({taus}): no τ plot.\n")
+    files.append(path)
+    return (f"## τ sweep\n\n![metrics against τ]({_link(path, folder.parent)})\n\n"
+            "Mean over scenes ± the t 95 % CI half-width, per method / ablation; metrics "
+            f"without any value are not drawn (plotted: {', '.join(metrics)}).\n")
+
+
+def _loss_section(job: Job | None, folder: Path, files: list[Path],
+                  problems: list[str]) -> str:
+    text = ["## Loss curves per stage", ""]
+    if job is None:
+        return "\n".join(text + ["No job finished with results.", ""])
+    histories = plots.read_stage_histories(job, problems)
+    text += [f"From job `{job.name}` ({job.label}): each term averaged over the job's ok scenes "
+             "at each iteration (up to the fewest iterations any of them ran); log y axis, "
+             "values ≤ 0 not drawn.", ""]
+    quiet = []
+    for stage, records in histories.items():
+        curves = plots.average_curves(stage, records)
+        drawn = curves.drawable()
+        flat = [t for t in curves.terms if t not in drawn]
+        if not drawn:
+            quiet.append(f"{stage} (terms ≤ 0 throughout: {', '.join(flat)})" if flat
+                         else stage)
+            continue
+        path = folder / f"loss_{plots.safe_name(stage)}.png"
+        plots.loss_plot(curves, path)
+        files.append(path)
+        text += [f"![loss curves of stage {stage}]({_link(path, folder.parent)})", ""]
+        if flat:
+            text += [f"Stage {stage}: terms ≤ 0 throughout, not drawn: {', '.join(flat)}.", ""]
+    if quiet:
+        text += [f"Stages without a loss curve to draw: {'; '.join(quiet)}.", ""]
+    if not histories:
+        text += ["No stage records (stages.json) found.", ""]
+    return "\n".join(text)
+
+
+def _picture_section(job: Job | None, folder: Path, options: ReportOptions,
+                     files: list[Path], problems: list[str]) -> str:
+    text = ["## Initialisation vs final", ""]
+    scenes = picture_scenes(job, options.pictures) if job is not None else []
+    if not scenes:
+        return "\n".join(text + ["No pictures (none asked for, or no scene with both "
+                                 "init/ and result/).", ""])
+    text += [f"Job `{job.name}` ({job.label}), the first {len(scenes)} ok scene(s) by name. "
+             "Top row: initialisation (before optimisation); bottom row: final result. Left: "
+             "overlay on the input image; right: side view.", ""]
+    for scene, path in scene_pictures(job, scenes, folder, "scene_", options.picture_size,
+                                      problems):
+        files.append(path)
+        text += [f"![{scene}: initialisation vs final]({_link(path, folder.parent)})", ""]
+    return "\n".join(text)
+
+
+def _definitions() -> str:
+    lines = ["## Metric definitions", ""]
+    lines += [f"- **{m}**: {METRIC_DESCRIPTIONS.get(m, '')}" for m in tables.TABLE_METRICS]
+    return "\n".join(lines) + "\n"
+
+
+def _mkdir(folder: Path) -> Path:
+    folder.mkdir(parents=True, exist_ok=True)
+    return folder
+
+
+def write_report(sweep_path: str | Path, output: str | Path | None = None,
+                 options: ReportOptions = ReportOptions()) -> Report:
+    """Read the sweep, write ``output`` (default ``SWEEP/report.md``) and its files folder."""
+    sweep = load_sweep(sweep_path)
+    output = Path(output) if output is not None else Path(sweep_path) / "report.md"
+    if output.suffix.lower() != ".md":
+        raise ReconError(f"{output}: extension '{output.suffix}'; expected a .md file")
+    folder = files_folder(output)
+    if folder.is_dir():  # the report owns this folder: drop files from an earlier report
+        for old in [*folder.glob("*.png"), folder / RESPONSES_FILE]:
+            old.unlink(missing_ok=True)
+    _mkdir(folder)
+    files: list[Path] = []
+    problems = list(sweep.problems)
+    job = representative_job(sweep)
+    generated = datetime.now().astimezone().isoformat(timespec="seconds")
+    parts = [header(sweep, generated),
+             "## Table 1: metrics per job\n\n" + tables.table1(sweep),
+             _ablation_section(sweep, folder, options, files),
+             _tau_section(sweep, folder, files),
+             _loss_section(job, folder, files, problems),
+             _picture_section(job, folder, options, files, problems),
+             "## Timings\n\n" + tables.timing_tables(sweep),
+             "## Failed jobs and problems\n\n" + tables.failure_section(sweep, problems),
+             _definitions()]
+    output.parent.mkdir(parents=True, exist_ok=True)
+    output.write_text("\n".join(parts))
+    return Report(output, tuple(files), tuple(problems))

@@ -1,0 +1,152 @@
+"""The report's plots: metrics against τ, and loss curves per stage.
+
+Figures are drawn with matplotlib's object API on the Agg canvas (no pyplot, no global
+backend state), so reports build on machines without a display.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from eval.aggregate import Job, SweepTable
+from eval.report.stats import summarise
+from eval.report.tables import TABLE_METRICS, UNITS, metric_values, usable_jobs
+from recon.harness.layout import JobLayout
+
+
+def safe_name(name: str) -> str:
+    """``name`` with anything but letters, digits, ``_ . -`` replaced, for a file name."""
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", name)
+
+
+def tau_values(sweep: SweepTable) -> list[float]:
+    return sorted({j.tau for j in usable_jobs(sweep) if j.tau is not None})
+
+
+def tau_plot(sweep: SweepTable, path: Path) -> list[str] | None:
+    """Mean (± t 95 % CI) of each metric against τ, one line per method/ablation; the
+    metrics plotted, or None when fewer than two τ values exist."""
+    if len(tau_values(sweep)) < 2:
+        return None
+    series: dict[str, dict[str, list[tuple[float, float, float]]]] = {}
+    for job in usable_jobs(sweep):
+        if job.tau is None:
+            continue
+        for metric in TABLE_METRICS:
+            s = summarise(metric_values(sweep, job.name, metric))
+            if s.available:
+                line = series.setdefault(metric, {}).setdefault(
+                    f"{job.method} / {job.ablation}", [])
+                line.append((job.tau, s.mean, 0.0 if np.isnan(s.half_width) else s.half_width))
+    metrics = [m for m in TABLE_METRICS if m in series]
+    if not metrics:
+        return None
+    cols = min(4, len(metrics))
+    rows = -(-len(metrics) // cols)
+    fig = new_figure((4 * cols, 3.2 * rows))
+    axes = fig.subplots(rows, cols, squeeze=False)
+    for ax, metric in zip(axes.flat, metrics, strict=False):
+        for name, points in sorted(series[metric].items()):
+            points.sort()
+            x, y, err = (np.array(v) for v in zip(*points, strict=True))
+            ax.errorbar(x, y, yerr=err, marker="o", capsize=3, label=name)
+        ax.set_title(metric)
+        ax.set_xlabel("τ (occlusion.iou_threshold)")
+        ax.set_ylabel(UNITS.get(metric, ""))
+        ax.grid(alpha=0.3)
+    for ax in list(axes.flat)[len(metrics):]:
+        ax.axis("off")
+    axes.flat[0].legend(fontsize=7)
+    fig.tight_layout()
+    save_figure(fig, path)
+    return metrics
+
+
+@dataclass(frozen=True)
+class StageCurves:
+    """Loss terms of one stage averaged over scenes: term -> (iterations,) mean values."""
+
+    stage: str
+    terms: dict[str, np.ndarray]
+    n_scenes: int
+
+    def drawable(self) -> list[str]:
+        """Terms with a positive value somewhere (the others cannot show on a log axis)."""
+        return [t for t, v in self.terms.items() if bool((v > 0).any())]
+
+
+def ok_scenes(job: Job) -> list[str]:
+    """The job's ok scenes by name; without a status (unknown), every scene folder it has."""
+    if job.status == "unknown":
+        folder = JobLayout(job.path).scenes
+        return sorted(p.name for p in folder.iterdir() if p.is_dir()) if folder.is_dir() else []
+    return sorted(s.name for s in job.scenes if s.status == "ok")
+
+
+def read_stage_histories(job: Job, problems: list[str]) -> dict[str, list[dict[str, list]]]:
+    """stage -> one history dict per ok scene of ``job`` that has ``stages.json``."""
+    layout = JobLayout(job.path)
+    out: dict[str, list[dict[str, list]]] = {}
+    for scene in ok_scenes(job):
+        path = layout.stages(scene)
+        try:
+            records = json.loads(path.read_text())
+            for record in records:
+                history = record["history"]
+                if not isinstance(history, dict):
+                    raise TypeError(f"field 'history' of stage {record['name']!r} is not an "
+                                    "object")
+                out.setdefault(str(record["name"]), []).append(history)
+        except FileNotFoundError:
+            problems.append(f"{path}: missing; no loss curves from this scene")
+        except (OSError, ValueError, KeyError, TypeError) as err:
+            problems.append(f"{path}: cannot be read as stage records ({type(err).__name__}: "
+                            f"{err}); expected [{{name, seconds, history}}]")
+    return out
+
+
+def average_curves(stage: str, histories: list[dict[str, list]]) -> StageCurves:
+    """Mean of each term over the scenes that have it, over the iterations they all reached."""
+    terms: dict[str, np.ndarray] = {}
+    for term in sorted({t for h in histories for t in h}):
+        runs = [np.asarray(h[term], dtype=float) for h in histories if len(h.get(term, ())) > 0]
+        if runs:
+            length = min(len(r) for r in runs)
+            terms[term] = np.mean([r[:length] for r in runs], axis=0)
+    return StageCurves(stage, terms, sum(bool(h) for h in histories))
+
+
+def loss_plot(curves: StageCurves, path: Path) -> None:
+    """One stage's terms against iteration on a log y axis (values <= 0 are not drawn)."""
+    fig = new_figure((6.4, 3.8))
+    ax = fig.subplots()
+    for term in curves.drawable():
+        values = curves.terms[term]
+        ax.plot(np.arange(len(values)), np.where(values > 0, values, np.nan), label=term)
+    ax.set_yscale("log")
+    ax.set_xlabel("iteration")
+    ax.set_ylabel("loss (log)")
+    ax.set_title(f"stage '{curves.stage}': mean over {curves.n_scenes} scene(s)")
+    ax.grid(alpha=0.3, which="both")
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    save_figure(fig, path)
+
+
+def new_figure(size: tuple[float, float]) -> Figure:
+    fig = Figure(figsize=size)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def save_figure(fig: Figure, path: Path, dpi: int = 100) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=dpi)

@@ -1,0 +1,176 @@
+"""The report's tables: Table-1 style metrics per job, timings, jobs and failures.
+
+Every table is markdown text built from a :class:`eval.aggregate.SweepTable`; a metric
+without any value is ``n/a``, never 0.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+import pandas as pd
+
+from eval.aggregate import Job, SweepTable
+from eval.metrics import E_METRICS
+from eval.report.stats import CI_METHOD, NOT_AVAILABLE, Summary, cell, number, summarise
+
+GT_METRICS: tuple[str, ...] = ("PCDR", "trans_err_m", "rot_err_deg", "v2v_err_m")
+TABLE_METRICS: tuple[str, ...] = E_METRICS + GT_METRICS
+HIGHER_IS_BETTER = frozenset({"PCDR"})
+UNITS = {"E_H-col": "%", "E_H-depth": "%", "E_HO-col": "%", "E_HO-depth": "%", "PCDR": "%",
+         "trans_err_m": "m", "rot_err_deg": "deg", "v2v_err_m": "m"}
+
+
+def usable_jobs(sweep: SweepTable) -> list[Job]:
+    return [j for j in sweep.jobs if j.usable]
+
+
+def row_labels(jobs: Sequence[Job]) -> dict[str, str]:
+    """Job name -> ``method / ablation / τ`` (plus the seed or folder where that is ambiguous)."""
+    labels = {j.name: j.label for j in jobs}
+    for j in jobs:
+        clash = [k for k in jobs if k.label == j.label]
+        if len(clash) > 1:
+            seeds = {k.seed for k in clash}
+            labels[j.name] = (f"{j.label} / seed={j.seed}" if len(seeds) == len(clash)
+                              else f"{j.label} ({j.name})")
+    return labels
+
+
+def job_metrics(sweep: SweepTable, job: str) -> pd.DataFrame:
+    """The ``scene, metric, value`` rows of one job."""
+    rows = sweep.table[sweep.table["job"] == job]
+    return rows[["scene", "metric", "value"]].reset_index(drop=True)
+
+
+def metric_values(sweep: SweepTable, job: str, metric: str) -> pd.Series:
+    """Per-scene values of ``metric`` in ``job`` (index: scene; NaN where not available)."""
+    rows = sweep.table[(sweep.table["job"] == job) & (sweep.table["metric"] == metric)]
+    return pd.Series(rows["value"].to_numpy(dtype=float), index=rows["scene"].to_numpy())
+
+
+def best_rows(summaries: dict[str, Summary], metric: str) -> set[str]:
+    """Rows holding the best mean of ``metric`` (ties all best); none when fewer than two
+    rows have a value."""
+    have = {k: s.mean for k, s in summaries.items() if s.available}
+    if len(have) < 2:
+        return set()
+    target = (max if metric in HIGHER_IS_BETTER else min)(have.values())
+    return {k for k, v in have.items() if math.isclose(v, target, rel_tol=1e-9, abs_tol=1e-12)}
+
+
+def _header(first: str, metrics: Sequence[str]) -> list[str]:
+    arrows = [f"{m} ({UNITS.get(m, '')}) {'↑' if m in HIGHER_IS_BETTER else '↓'}" for m in metrics]
+    return [f"| {first} | " + " | ".join(arrows) + " |",
+            "|---|" + "---:|" * len(metrics)]
+
+
+def table1(sweep: SweepTable, metrics: Sequence[str] = TABLE_METRICS) -> str:
+    """Jobs x metrics: mean ± 95 % CI half-width over scenes, n, the best mean in bold."""
+    jobs = usable_jobs(sweep)
+    if not jobs:
+        return "No job finished with results.\n"
+    labels = row_labels(jobs)
+    summaries = {j.name: {m: summarise(metric_values(sweep, j.name, m)) for m in metrics}
+                 for j in jobs}
+    best = {m: best_rows({j: s[m] for j, s in summaries.items()}, m) for m in metrics}
+    lines = _header("method / ablation / τ", metrics)
+    for j in jobs:
+        cells = [cell(summaries[j.name][m], j.name in best[m]) for m in metrics]
+        lines.append(f"| {labels[j.name]} | " + " | ".join(cells) + " |")
+    lines += ["", f"Each cell: mean over the scenes with a value ± the half-width of the "
+              f"{CI_METHOD}; n = scenes with a value. ↓ lower is better, ↑ higher is better; "
+              f"the best mean per column is bold (when at least two rows have one). "
+              f"{NOT_AVAILABLE} = no scene has a value (e.g. no candidate pair, or no ground "
+              "truth)."]
+    return "\n".join(lines) + "\n"
+
+
+def job_table(sweep: SweepTable) -> str:
+    """Every job folder with its identity and status."""
+    lines = ["| job folder | method | ablation | τ | seed | status | scenes ok |",
+             "|---|---|---|---:|---:|---|---:|"]
+    for j in sweep.jobs:
+        ok = sum(s.status == "ok" for s in j.scenes)
+        tau = NOT_AVAILABLE if j.tau is None else f"{j.tau:g}"
+        seed = NOT_AVAILABLE if j.seed is None else str(j.seed)
+        lines.append(f"| `{j.name}` | {j.method or NOT_AVAILABLE} | "
+                     f"{j.ablation or NOT_AVAILABLE} | {tau} | {seed} | {j.status} | "
+                     f"{ok}/{len(j.scenes)} |")
+    return "\n".join(lines) + "\n"
+
+
+def _stage_names(jobs: Sequence[Job]) -> list[str]:
+    names: dict[str, None] = {}
+    for j in jobs:
+        for s in j.scenes:
+            for stage in s.stages:
+                names.setdefault(stage, None)
+    return list(names)
+
+
+def _seconds(values: Sequence[float]) -> str:
+    return number(float(np.mean(values))) if values else NOT_AVAILABLE
+
+
+def timing_tables(sweep: SweepTable) -> str:
+    """Per job (total, per scene, per stage) and per scene (over jobs), in seconds."""
+    jobs = [j for j in sweep.jobs if j.scenes or j.seconds]
+    if not jobs:
+        return "No timings recorded.\n"
+    labels = row_labels(jobs)
+    stages = _stage_names(jobs)
+    head = ["job", "status", "job s", "scene s (mean)", *stages]
+    lines = ["Per job: wall time of the job, mean per ok scene, and mean per stage over its ok "
+             "scenes (seconds).", "", "| " + " | ".join(head) + " |",
+             "|---|---|" + "---:|" * (len(head) - 2)]
+    for j in jobs:
+        ok = [s for s in j.scenes if s.status == "ok"]
+        per_stage = [_seconds([s.stages[st] for s in ok if st in s.stages]) for st in stages]
+        total = NOT_AVAILABLE if j.seconds is None else number(j.seconds)
+        cells = [labels[j.name], j.status, total, _seconds([s.seconds for s in ok]), *per_stage]
+        lines.append("| " + " | ".join(cells) + " |")
+    scenes: dict[str, list[tuple[float, str]]] = {}
+    for j in jobs:
+        for s in j.scenes:
+            if s.status == "ok":
+                scenes.setdefault(s.name, []).append((s.seconds, labels[j.name]))
+    if not scenes:
+        return "\n".join(lines + ["", "No scene finished ok."]) + "\n"
+    lines += ["", "Per scene, over the jobs where it finished ok (seconds).", "",
+              "| scene | jobs | mean s | max s | slowest job |", "|---|---:|---:|---:|---|"]
+    for name in sorted(scenes):
+        times = scenes[name]
+        slow = max(times)
+        lines.append(f"| {name} | {len(times)} | {_seconds([t for t, _ in times])} | "
+                     f"{number(slow[0])} | {slow[1]} |")
+    return "\n".join(lines) + "\n"
+
+
+def failure_section(sweep: SweepTable, problems: Sequence[str] | None = None) -> str:
+    """Failed jobs with their errors, failed scenes of the other jobs, and ``problems``
+    (default: the sweep's unreadable files)."""
+    problems = sweep.problems if problems is None else problems
+    lines = []
+    if sweep.failed:
+        lines += ["| failed job | error |", "|---|---|"]
+        lines += [f"| `{f.job}` | {_escape(f.error)} |" for f in sweep.failed]
+    else:
+        lines.append("No job failed.")
+    scenes = [(j.name, s) for j in sweep.jobs if j.usable for s in j.scenes
+              if s.status != "ok"]
+    if scenes:
+        lines += ["", "Failed scenes of jobs that went on:", "", "| job | scene | error |",
+                  "|---|---|---|"]
+        lines += [f"| `{job}` | {s.name} | {_escape(s.error or 'no error recorded')} |"
+                  for job, s in scenes]
+    if problems:
+        lines += ["", "Files that could not be read (left out of the report):", ""]
+        lines += [f"- {_escape(p)}" for p in problems]
+    return "\n".join(lines) + "\n"
+
+
+def _escape(text: str) -> str:
+    return " ".join(str(text).split()).replace("|", "\\|")

@@ -1,0 +1,184 @@
+"""`recon-report` on a small sweep with known values: sections, Table 1 and Table 3 numbers,
+"n/a", failures, pictures and plots, relative links, bad input."""
+
+from __future__ import annotations
+
+import math
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy import stats
+from test_aggregate_support import FAILED_ERROR, PARTIAL_ERROR, job_name, make_sweep, write_ok_job
+
+from eval.aggregate import load_sweep
+from eval.forced_choice import read_responses
+from eval.report import ReportOptions, main, write_report
+from eval.report.document import representative_job
+from eval.report.plots import average_curves
+
+BIN = Path(sys.executable).parent
+SECTIONS = ("## What was run", "## Table 1: metrics per job", "## Table 3: ablations against",
+            "## τ sweep", "## Loss curves per stage", "## Initialisation vs final",
+            "## Timings", "## Failed jobs and problems", "## Metric definitions")
+FAST = ReportOptions(pictures=1, picture_size=64)
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    root = tmp_path_factory.mktemp("report")
+    sweep = make_sweep(root)
+    report = write_report(sweep, root / "reports" / "example" / "report.md",
+                          ReportOptions(pictures=2, picture_size=64))
+    return sweep, report, report.path.read_text()
+
+
+def row(text: str, label: str, section: str = "## Table 1") -> list[str]:
+    """The cells of the table row whose first cell is ``label``, in ``section``."""
+    part = text.split(section, 1)[1].split("\n## ", 1)[0]
+    (line,) = [ln for ln in part.splitlines() if ln.startswith(f"| {label} |")]
+    return [c.strip() for c in line.strip().strip("|").split("|")]
+
+
+def t_half(values: list[float]) -> float:
+    v = np.asarray(values)
+    return stats.t.ppf(0.975, len(v) - 1) * v.std(ddof=1) / math.sqrt(len(v))
+
+
+def test_every_section_is_there_with_the_command_and_versions(built):
+    _, _, text = built
+    for section in SECTIONS:
+        assert section in text, section
+    assert ("recon-run -m data.root=/data/toy ablation=full,no_depth,no_collision "
+            "occlusion.iou_threshold=0.1,0.3") in text
+    assert "- jobs: 5 (3 ok, 1 partial, 1 failed)" in text
+    assert "- τ (occlusion.iou_threshold): 0.1, 0.3" in text
+    assert "- code version: 0.1.0+toy" in text and "| torch | 2.13.0+cpu |" in text
+    assert "Student-t" in text
+
+
+def test_table1_shows_mean_ci_n_and_bolds_the_best(built):
+    _, _, text = built
+    cells = row(text, "ours / full / τ=0.3")
+    # columns: label, E_H-col, E_H-depth, E_HO-col, E_HO-depth, PCDR, trans, rot, v2v
+    assert cells[1] == f"20 ± {t_half([10, 20, 30]):.2g} (n=3)"
+    assert cells[2] == "5 ± 0 (n=3)"
+    assert cells[4] == f"3 ± {t_half([2, 4]):.2g} (n=2)"  # one scene without a value
+    assert cells[3] == "n/a" and cells[7] == "n/a"  # never 0
+    best = row(text, "ours / no_depth / τ=0.1")  # the partial job: lowest errors, best PCDR
+    assert best[1].startswith("**3**") and best[5].startswith("**92.5**")
+    assert best[4] == "**1** (n=1)"  # a single value has no interval
+    assert not any(c.startswith("**") for c in cells[1:])
+    worst = row(text, "ours / no_depth / τ=0.3")
+    assert worst[5] == f"60 ± {t_half([50, 60, 70]):.2g} (n=3)"
+
+
+def test_table3_gives_paired_deltas_and_the_automatic_proxy_score(built):
+    sweep, report, text = built
+    (line,) = [ln for ln in text.splitlines() if ln.startswith("| ours | 0.3 | no_depth |")]
+    cells = [c.strip() for c in line.strip().strip("|").split("|")]
+    assert cells[3] == "+30 ± 0 (n=3)" and cells[7] == "-30 ± 0 (n=3)"
+    assert cells[5] == "n/a"
+    z = stats.norm.ppf(0.975)
+    low = (1 + z * z / 6 - z * math.sqrt(z * z / 36)) / (1 + z * z / 3)  # Wilson, 3 of 3
+    assert cells[11:] == ["100.0", f"[{100 * low:.1f}, 100.0]", "3 (3/0/0)", "0.25"]
+    partial = [ln for ln in text.splitlines() if ln.startswith("| ours | 0.1 | no_depth |")]
+    assert "-14 ± " in partial[0] and "(n=2)" in partial[0] and "| 2 (0/0/2) |" in partial[0]
+    assert "AUTOMATIC" in text and "proxy judge, not people" in text
+    (responses,) = [f for f in report.files if f.suffix == ".csv"]
+    read = read_responses(responses)
+    assert len(read.responses) == 5 and not read.problems
+    assert all(r.automatic and r.rater == "proxy:E-metrics" for r in read.responses)
+
+
+def test_failed_job_and_failed_scene_are_named_with_their_errors(built):
+    _, _, text = built
+    section = text.split("## Failed jobs and problems")[1]
+    assert f"| `{job_name('no_collision', 0.3)}` | {FAILED_ERROR} |" in section
+    assert f"| `{job_name('no_depth', 0.1)}` | s2 | {PARTIAL_ERROR} |" in section
+
+
+def test_every_picture_is_a_relative_link_to_an_existing_png(built):
+    _, report, text = built
+    links = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text)
+    assert {Path(p).name for p in links} == {"tau_sweep.png", "loss_humans.png",
+                                             "loss_joint.png", "scene_s0.png", "scene_s1.png"}
+    for link in links:
+        assert not Path(link).is_absolute() and link.startswith("report_files/")
+        png = report.path.parent / link
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", link
+    assert "Stages without a loss curve to draw: detect." in text
+    assert "terms ≤ 0 throughout, not drawn: occ_sil" in text
+
+
+def test_timings_per_job_stage_and_scene(built):
+    _, _, text = built
+    cells = row(text, "ours / no_depth / τ=0.1", "## Timings")
+    assert cells[1:] == ["partial", "11", "2.5", "0.25", "0.5", "1"]
+    assert row(text, "s2", "## Timings") == ["s2", "3", "4", "4", "ours / no_depth / τ=0.3"]
+
+
+def test_losses_are_averaged_over_the_iterations_every_scene_reached():
+    curves = average_curves("joint", [{"a": [4.0, 2.0, 1.0], "b": []}, {"a": [2.0, 0.0]}])
+    assert list(curves.terms) == ["a"] and curves.drawable() == ["a"]
+    np.testing.assert_allclose(curves.terms["a"], [3.0, 1.0])
+
+
+def test_the_representative_job_is_full_at_the_tau_nearest_the_default(built):
+    sweep, _, _ = built
+    assert representative_job(load_sweep(sweep)).name == job_name("full", 0.3)
+
+
+def test_one_tau_no_plot_and_a_rerun_drops_stale_files(tmp_path):
+    sweep = tmp_path / "sweep"
+    write_ok_job(sweep, "full", 0.3)
+    write_ok_job(sweep, "no_depth", 0.3)
+    first = write_report(sweep, options=FAST)
+    assert first.path == sweep / "report.md"
+    assert (sweep / "report_files" / "scene_s0.png").is_file()
+    again = write_report(sweep, options=ReportOptions(pictures=0))
+    text = again.path.read_text()
+    assert "Fewer than two τ values among the jobs with results (0.3): no τ plot." in text
+    assert "No pictures" in text and not (sweep / "report_files" / "scene_s0.png").exists()
+    assert "No job failed." in text
+    assert load_sweep(sweep).problems == ()  # the report files are not taken for jobs
+
+
+def test_a_malformed_stages_json_is_reported_and_the_report_still_written(tmp_path):
+    sweep = tmp_path / "sweep"
+    job = write_ok_job(sweep, "full", 0.3)
+    (job / "scenes" / "s1" / "stages.json").write_text('[{"name": "joint"}]')
+    report = write_report(sweep, options=ReportOptions(pictures=0))
+    text = report.path.read_text()
+    stages = job / "scenes" / "s1" / "stages.json"
+    assert any(str(stages) in p and "KeyError" in p for p in report.problems)
+    assert str(stages) in text.split("## Failed jobs and problems")[1]
+    assert "loss_joint.png" in text
+
+
+def test_bad_input_exits_non_zero_without_traceback(tmp_path, capsys):
+    assert main([str(tmp_path / "nope")]) == 2
+    assert "sweep folder not found" in capsys.readouterr().err
+    write_ok_job(tmp_path / "sweep", "full", 0.3)
+    assert main([str(tmp_path / "sweep"), "-o", str(tmp_path / "r.html")]) == 2
+    assert "expected a .md file" in capsys.readouterr().err
+    done = subprocess.run([str(BIN / "recon-report"), str(tmp_path / "nope")],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    assert "recon-report: error:" in done.stderr
+
+
+def test_a_job_without_status_json_still_reports_from_its_folders(tmp_path):
+    sweep = tmp_path / "sweep"
+    job = write_ok_job(sweep, "full", 0.3)
+    (job / "status.json").unlink()
+    report = write_report(sweep, tmp_path / "my report.md", FAST)
+    text = report.path.read_text()
+    assert f"{job / 'status.json'}: missing" in text
+    assert row(text, "ours / full / τ=0.3")[1] == f"20 ± {t_half([10, 20, 30]):.2g} (n=3)"
+    links = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text)
+    assert "my%20report_files/scene_s0.png" in links
+    assert (tmp_path / "my report_files" / "scene_s0.png").is_file()
