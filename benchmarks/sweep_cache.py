@@ -4,7 +4,7 @@
                                      [--full] [--work DIR]
 
 Generates a small suite with ``recon-synth`` (unless ``--data`` is given), runs
-``recon-run -m experiment=ablation_grid`` into a fresh cache (cold), runs it again under
+``recon-run -m +experiment=ablation_grid`` into a fresh cache (cold), runs it again under
 another sweep name so no job is skipped but the cache is reused (warm), and prints both
 totals. By default the method runs with the ``smoke`` iteration counts, so the totals show
 what the cache saves (rendering, detection, inpainting, SDF grids) more than optimisation
@@ -26,7 +26,7 @@ BIN = Path(sys.executable).parent
 
 
 def bench_config_dir(root: Path, full: bool) -> Path:
-    """A config dir adding ``experiment=bench``: the ablation grid, optionally smoke-sized."""
+    """A config dir adding ``+experiment=bench``: the ablation grid, optionally smoke-sized."""
     folder = root / "conf" / "experiment"
     folder.mkdir(parents=True, exist_ok=True)
     parents = ["ablation_grid"] if full else ["ablation_grid", "smoke"]
@@ -42,7 +42,7 @@ def cache_megabytes(cache: Path) -> float:
 
 def sweep(name: str, args: argparse.Namespace, conf: Path, data: Path, work: Path,
           env: dict) -> tuple[float, dict[str, int]]:
-    command = [str(BIN / "recon-run"), "-m", "--config-dir", str(conf), "experiment=bench",
+    command = [str(BIN / "recon-run"), "-m", "--config-dir", str(conf), "+experiment=bench",
                f"name={name}", f"data.root={data}", "tracker=none"]
     if args.launcher == "joblib":
         command += ["hydra/launcher=joblib", f"hydra.launcher.n_jobs={args.n_jobs}"]

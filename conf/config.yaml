@@ -12,7 +12,6 @@ defaults:
   - render: default
   - tracker: rerun
   - cache: default
-  - experiment: null  # last: an experiment overrides any group
 
 # Name of the multirun folder (multirun/<name>); re-running a sweep with the same name finds
 # its jobs there and skips those already done.

@@ -36,6 +36,7 @@ HUMAN_DOF = ("rotation", "translation", "scale")
 class DataConfig:
     root: str | None = None  # a folder of scene folders; null = the built-in suite
     suite: str = "synth-v1"  # name of the built-in suite used when root is null
+    suite_scenes: int | None = 12  # built-in suite only: its first N scenes (null = all 24)
     limit: int | None = None  # take the first N scenes (sorted by name)
     scenes: list[str] | None = None  # keep only these scene names
     detector: str = "colour_key"  # colour_key | coco
@@ -52,16 +53,17 @@ class BodyConfig:
 
 @dataclass
 class HumanWeights:
-    collision: float = 1.0
-    depth: float = 1.0
-    interaction: float = 1.0
-    scale_prior: float = 100.0
+    collision: float = 10.0
+    depth: float = 100.0
+    interaction: float = 0.01
+    scale_prior: float = 10.0
+    reprojection: float = 50.0  # keeps each person's image position (not ablated)
 
 
 @dataclass
 class HumansStage:
     enabled: bool = True
-    iterations: int = 100
+    iterations: int = 60
     lr: float = 0.01
     optimise: list[str] = field(default_factory=lambda: ["rotation", "translation", "scale"])
     weights: HumanWeights = field(default_factory=HumanWeights)
@@ -69,11 +71,11 @@ class HumansStage:
 
 @dataclass
 class ObjectsStage:
-    exemplars: int = 1  # exemplar meshes tried per category
-    hypotheses: int = 64  # random initial rotations per exemplar
-    iterations: int = 50
-    lr: float = 0.01
-    resolution: int = 256  # silhouette crop size in pixels
+    exemplars: int = 2  # exemplar meshes tried per category
+    hypotheses: int = 32  # initial rotations per exemplar and target (coarse pass)
+    iterations: int = 40  # refinement iterations of the best few hypotheses
+    lr: float = 0.05  # rotation step (axis-angle, radians)
+    resolution: int = 128  # silhouette crop size in pixels of the refinement
     inpainting: bool = True  # fit on inpainted occluder subsets
     eta: bool = True  # no-occlusion indicator in the masked L2
     edge_weight: float = 0.5  # chamfer term on mask edges
@@ -81,22 +83,23 @@ class ObjectsStage:
 
 @dataclass
 class JointWeights:
-    h_collision: float = 1.0
-    h_depth: float = 1.0
-    h_interaction: float = 1.0
-    ho_collision: float = 1.0
-    ho_depth: float = 1.0
-    ho_interaction: float = 20.0
-    ho_interaction_fine: float = 50.0
+    h_collision: float = 10.0
+    h_depth: float = 100.0
+    h_interaction: float = 0.01
+    ho_collision: float = 10.0
+    ho_depth: float = 100.0
+    ho_interaction: float = 0.05
+    ho_interaction_fine: float = 0.2
     occ_sil: float = 10.0
-    scale_prior: float = 100.0
+    scale_prior: float = 0.1
+    reprojection: float = 50.0
 
 
 @dataclass
 class JointStage:
     enabled: bool = True
-    iterations: int = 200
-    lr: float = 0.005
+    iterations: int = 80
+    lr: float = 0.01
     optimise_humans: list[str] = field(default_factory=lambda: ["translation", "scale"])
     weights: JointWeights = field(default_factory=JointWeights)
 
@@ -136,7 +139,7 @@ class OptimConfig:
 
 @dataclass
 class RenderConfig:
-    resolution: int = 256  # long side of the image the losses render at
+    resolution: int = 160  # long side of the image the losses render at
     far: float = 100.0  # depth of background pixels
     crop_expansion: float = 0.3  # object crops: square box grown by this fraction
 

@@ -51,6 +51,7 @@ def stage_settings(cfg) -> StageSettings:
     fit = object_fit_options(cfg)
     objects = ObjectStageSettings(
         hypotheses=int(m.objects.hypotheses), iterations=int(m.objects.iterations),
+        lr_rotation=float(m.objects.lr), exemplars=int(m.objects.exemplars),
         resolution=int(m.objects.resolution), edge_weight=fit.edge_weight, use_eta=fit.eta,
         crop_expansion=float(cfg.render.crop_expansion), seed=int(cfg.optim.seed))
     jw = dict(DEFAULT_JOINT_WEIGHTS)
@@ -205,8 +206,8 @@ def fit_objects(inp, detections, library, settings: StageSettings, cache, device
         if not candidates:
             raise ReconError(f"{inp.name}: object {k} ({det.category}) has no usable target mask")
         prior = library.scale_prior(det.category)
-        fit = fit_object(f"obj{k}", det.category,
-                         library.exemplars(det.category), candidates, det.mask, inp.camera,
+        exemplars = library.exemplars(det.category)[: settings.objects.exemplars]
+        fit = fit_object(f"obj{k}", det.category, exemplars, candidates, det.mask, inp.camera,
                          float(prior.mean), float(prior.std), settings.objects, record, device)
         fits.append(fit)
         if tracker is not None:

@@ -56,7 +56,8 @@ def test_method_and_ablation_options_match_the_names_validation_knows():
 @pytest.mark.parametrize("group", GROUPS)
 def test_every_group_option_composes_and_validates(group):
     for option in options(group):
-        overrides = [f"{group}={option}"]
+        prefix = "+" if group == "experiment" else ""  # experiments are appended
+        overrides = [f"{prefix}{group}={option}"]
         if (group, option) == ("body", "smplx"):
             overrides.append("body.model_path=/models/smplx")
         cfg = compose_config(overrides)
@@ -110,7 +111,7 @@ def test_no_occ_sil_fits_objects_with_plain_masked_l2():
 
 
 def test_ablation_grid_sweeps_every_ablation_and_three_thresholds():
-    cfg = compose_config(["experiment=ablation_grid"], return_hydra_config=True)
+    cfg = compose_config(["+experiment=ablation_grid"], return_hydra_config=True)
     params = cfg.hydra.sweeper.params
     assert params["ablation"] == "glob(*)"
     assert params["occlusion.iou_threshold"] == "0.1,0.3,0.5"
@@ -118,7 +119,7 @@ def test_ablation_grid_sweeps_every_ablation_and_three_thresholds():
 
 
 def test_table1_sweeps_the_three_methods():
-    cfg = compose_config(["experiment=table1"], return_hydra_config=True)
+    cfg = compose_config(["+experiment=table1"], return_hydra_config=True)
     assert cfg.hydra.sweeper.params["method"] == "ours,phosa,independent"
 
 

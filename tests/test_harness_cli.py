@@ -39,7 +39,7 @@ def test_unknown_option_exits_non_zero_listing_the_options(tmp_path):
 def test_ablation_grid_gives_15_isolated_jobs_that_each_record_their_failure(tmp_path):
     empty = tmp_path / "no_scenes"
     empty.mkdir()
-    done = recon_run(["-m", "experiment=ablation_grid", f"data.root={empty}", "tracker=none"],
+    done = recon_run(["-m", "+experiment=ablation_grid", f"data.root={empty}", "tracker=none"],
                      tmp_path)
     assert done.returncode == 0, done.stderr  # a failed job never stops the sweep
     jobs = sorted(p.parent for p in (tmp_path / "multirun" / "ablation_grid").glob(

@@ -1,6 +1,6 @@
 """`recon-run` end to end on a 2-scene suite from `recon-synth`: sweeps, resume, failure
 isolation and the launchers. The method runs for real with tiny iteration counts
-(``experiment=smoke``)."""
+(``+experiment=smoke``)."""
 
 from __future__ import annotations
 
@@ -43,7 +43,7 @@ def suite(tmp_path_factory, env):
 def recon_run(args: list[str], cwd: Path, env: dict) -> subprocess.CompletedProcess:
     flags = [a for a in args if a.startswith("-")]
     overrides = [a for a in args if not a.startswith("-")]
-    return subprocess.run([str(BIN / "recon-run"), *flags, "experiment=smoke", *overrides],
+    return subprocess.run([str(BIN / "recon-run"), *flags, "+experiment=smoke", *overrides],
                           cwd=cwd, env=env, capture_output=True, text=True, timeout=600)
 
 

@@ -1,5 +1,5 @@
 """`recon-aggregate` and `recon-report` on a real sweep: `recon-synth` makes a one-scene
-suite, `recon-run -m` (experiment=smoke) runs two ablations on it, and the reports are read
+suite, `recon-run -m` (+experiment=smoke) runs two ablations on it, and the reports are read
 back against the jobs' own metrics.csv."""
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ def sweep(tmp_path_factory):
     env = {**os.environ, "RECON_CACHE_DIR": str(work / "cache"),
            "RECON_CODE_VERSION": "0.1.0+report-e2e"}
     run(["recon-synth", "--out", str(work / "suite"), "--seed", "0", "--count", "1"], work, env)
-    run(["recon-run", "-m", "experiment=smoke", f"data.root={work / 'suite'}", "data.limit=1",
+    run(["recon-run", "-m", "+experiment=smoke", f"data.root={work / 'suite'}", "data.limit=1",
          "tracker=none", "ablation=full,no_depth"], work, env)
     return work, work / "multirun" / "smoke", env
 
@@ -67,7 +67,7 @@ def test_report_of_a_real_sweep(sweep):
          "--picture-size", "128"], work, env)
     report = work / "reports" / "example" / "report.md"
     text = report.read_text()
-    assert "recon-run -m experiment=smoke" in text and "ablation=full,no_depth" in text
+    assert "recon-run -m +experiment=smoke" in text and "ablation=full,no_depth" in text
     full = folder / "ablation=full,data.limit=1,tracker=none"
     (scene,) = {s for s, _ in metrics_of(full)}
     table1 = text.split("## Table 1")[1].split("\n## ")[0]

@@ -1,5 +1,5 @@
 # @package _global_
-# recon-run -m experiment=ablation_grid : every ablation x tau in {0.1, 0.3, 0.5} (15 jobs).
+# recon-run -m +experiment=ablation_grid : every ablation x tau in {0.1, 0.3, 0.5} (15 jobs).
 defaults:
   - override /method: ours
 

@@ -1,6 +1,6 @@
 # @package _global_
 # A quick pass through the whole harness (every stage, tiny iteration counts): checks that a
-# set-up works, not results. recon-run experiment=smoke [data.root=DIR]
+# set-up works, not results. recon-run +experiment=smoke [data.root=DIR]
 name: smoke
 
 data:

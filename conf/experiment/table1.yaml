@@ -1,5 +1,5 @@
 # @package _global_
-# recon-run -m experiment=table1 : the three methods on the same scenes (3 jobs).
+# recon-run -m +experiment=table1 : the three methods on the same scenes (3 jobs).
 defaults:
   - override /ablation: full
 

@@ -1,36 +1,40 @@
 # The full method: human-human stage, occlusion-aware object fitting, joint stage.
+# Loss normalisations (recon/losses): collision sums penetration (m) over proxy vertices;
+# depth order is a mean over the image's pixels; silhouettes are means over crop pixels.
 name: ours
 humans:
   enabled: true
-  iterations: 100
+  iterations: 60
   lr: 0.01
   optimise: [rotation, translation, scale]
   weights:
-    collision: 1.0
-    depth: 1.0
-    interaction: 1.0
-    scale_prior: 100.0
+    collision: 10.0
+    depth: 100.0
+    interaction: 0.01
+    scale_prior: 10.0
+    reprojection: 50.0
 objects:
-  exemplars: 1
-  hypotheses: 64
-  iterations: 50
-  lr: 0.01
-  resolution: 256
+  exemplars: 2
+  hypotheses: 32
+  iterations: 40
+  lr: 0.05
+  resolution: 128
   inpainting: true
   eta: true
   edge_weight: 0.5
 joint:
   enabled: true
-  iterations: 200
-  lr: 0.005
+  iterations: 80
+  lr: 0.01
   optimise_humans: [translation, scale]
   weights:
-    h_collision: 1.0
-    h_depth: 1.0
-    h_interaction: 1.0
-    ho_collision: 1.0
-    ho_depth: 1.0
-    ho_interaction: 20.0
-    ho_interaction_fine: 50.0
+    h_collision: 10.0
+    h_depth: 100.0
+    h_interaction: 0.01
+    ho_collision: 10.0
+    ho_depth: 100.0
+    ho_interaction: 0.05
+    ho_interaction_fine: 0.2
     occ_sil: 10.0
-    scale_prior: 100.0
+    scale_prior: 0.1
+    reprojection: 50.0

@@ -1,3 +1,3 @@
-resolution: 256
+resolution: 160
 far: 100.0
 crop_expansion: 0.3

@@ -27,15 +27,29 @@ class Actor:
     category: str
     vertices: np.ndarray  # (V, 3) level frame
     faces: np.ndarray  # (F, 3)
-    collider: trimesh.Trimesh  # watertight mesh used for contact checks (proxy for people)
+    collider: trimesh.Trimesh  # watertight mesh used for fast contact checks (proxy for people)
     parts: dict[str, np.ndarray] = field(default_factory=dict)  # vertex ids of named parts
     meta: dict[str, Any] = field(default_factory=dict)
 
     def translate(self, offset: np.ndarray) -> None:
         self.vertices = self.vertices + offset
         self.collider.apply_translation(offset)
+        self._full = None
         if "translation" in self.meta:
             self.meta["translation"] = (np.asarray(self.meta["translation"]) + offset).tolist()
+
+    def set_vertices(self, vertices: np.ndarray, collider_vertices: np.ndarray) -> None:
+        """Replace the mesh and collider positions (a rotation applied by the caller)."""
+        self.vertices = vertices
+        self.collider.vertices = collider_vertices
+        self._full = None
+
+    @property
+    def full_mesh(self) -> trimesh.Trimesh:
+        """The full mesh as placed now (for the exact contact check)."""
+        if getattr(self, "_full", None) is None:
+            self._full = trimesh.Trimesh(self.vertices, self.faces, process=False)
+        return self._full
 
     def part_points(self, part: str) -> np.ndarray:
         return self.vertices[self.parts[part]]

@@ -77,7 +77,7 @@ def _acceptable(r: RenderedScene, settings: SynthSettings) -> str | None:
             return f"{a.id} leaves the image ({inside:.0%} inside)"
     for i in range(len(actors)):
         for j in range(i + 1, len(actors)):
-            depth = penetration_depth(actors[i].collider, actors[j].collider)
+            depth = penetration_depth(actors[i].full_mesh, actors[j].full_mesh)
             if depth > GT_TOLERANCE:
                 return f"{actors[i].id} and {actors[j].id} interpenetrate by {depth * 1000:.1f} mm"
     if r.composed.kind == "occluded":

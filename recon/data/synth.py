@@ -109,7 +109,7 @@ def _separate_groups(groups: list[list[Actor]]) -> list[Actor]:
     for group in groups:
         direction = np.sign(np.mean([a.centroid[0] for a in group]) or 1.0)
         for _ in range(40):
-            worst = max((penetration_depth(a.collider, b.collider)
+            worst = max((penetration_depth(a.full_mesh, b.full_mesh)
                          for a in group for b in placed), default=0.0)
             if worst <= GT_TOLERANCE:
                 break
@@ -130,8 +130,7 @@ def compose_scene(kind: str, rng: np.random.Generator, model, library,
     names, groups = _groups(kind, ctx, rng.uniform(*settings.depth))
     actors = _separate_groups(groups)
     for actor in actors:
-        actor.vertices = actor.vertices @ pitch.T
-        actor.collider.vertices = actor.collider.vertices @ pitch.T
+        actor.set_vertices(actor.vertices @ pitch.T, actor.collider.vertices @ pitch.T)
         if "keypoints" in actor.meta:
             actor.meta["keypoints"] = actor.meta["keypoints"] @ pitch.T
     camera = Camera(f=float(max(settings.width, settings.height)), cx=settings.width / 2,

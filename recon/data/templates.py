@@ -13,7 +13,13 @@ import numpy as np
 
 from recon.bodies.poses import pose_preset
 from recon.data.actors import Actor, PersonSpec, place_object, pose_person
-from recon.data.contact import rotation_between, rotation_y, separate
+from recon.data.contact import (
+    GT_TOLERANCE,
+    penetration_depth,
+    rotation_between,
+    rotation_y,
+    separate,
+)
 
 PHENOTYPE_RANGES = {"gender": (0.0, 1.0), "age": (0.45, 0.8), "muscle": (0.3, 0.7),
                     "weight": (0.3, 0.7), "height": (0.1, 0.95), "proportions": (0.5, 0.5)}
@@ -54,11 +60,21 @@ def stand(actor: Actor, ctx: Context, x: float, z: float) -> Actor:
 
 
 def resolve(moving: Actor, fixed: list[Actor], direction, max_distance: float = 0.4) -> None:
-    offset = separate(moving.collider, [a.collider for a in fixed], np.asarray(direction, float),
+    """Slide ``moving`` along ``direction`` until it penetrates none of ``fixed``: first by
+    the fast colliders (body proxies), then on to the full meshes in 1 cm steps."""
+    direction = np.asarray(direction, float)
+    direction = direction / np.linalg.norm(direction)
+    offset = separate(moving.collider, [a.collider for a in fixed], direction,
                       max_distance=max_distance)
     if offset is None:
         raise Reject(f"{moving.id} stays inside {[a.id for a in fixed]}")
     moving.translate(offset)
+    travelled = float(np.linalg.norm(offset))
+    while any(penetration_depth(moving.full_mesh, a.full_mesh) > GT_TOLERANCE for a in fixed):
+        if travelled > max_distance:
+            raise Reject(f"{moving.id} stays inside {[a.id for a in fixed]} (full meshes)")
+        moving.translate(0.01 * direction)
+        travelled += 0.01
 
 
 def facing_direction(yaw: float) -> np.ndarray:
@@ -73,7 +89,7 @@ def _yaw_facing(direction: np.ndarray) -> float:
 
 def side_by_side(ctx: Context, x: float, z: float, count: int) -> list[Actor]:
     actors: list[Actor] = []
-    spacing = ctx.rng.uniform(0.55, 0.9)
+    spacing = ctx.rng.uniform(0.5, 0.85)
     for k in range(count):
         a = stand(ctx.person("standing" if ctx.rng.random() < 0.6 else "walking",
                              ctx.rng.uniform(-0.45, 0.45)), ctx,
@@ -85,7 +101,7 @@ def side_by_side(ctx: Context, x: float, z: float, count: int) -> list[Actor]:
 
 
 def facing_pair(ctx: Context, x: float, z: float) -> list[Actor]:
-    gap = ctx.rng.uniform(0.5, 0.85)
+    gap = ctx.rng.uniform(0.4, 0.8)
     left = stand(ctx.person("standing", -np.pi / 2 + ctx.rng.uniform(-0.3, 0.3)), ctx,
                  x - gap / 2, z)
     right = stand(ctx.person("holding" if ctx.rng.random() < 0.5 else "standing",
@@ -99,7 +115,7 @@ def staggered(ctx: Context, x: float, z: float, count: int) -> list[Actor]:
     for k in range(count):
         a = stand(ctx.person("standing" if ctx.rng.random() < 0.5 else "walking",
                              ctx.rng.uniform(-0.5, 0.5)), ctx,
-                  x + ctx.rng.uniform(-0.45, 0.45), z + k * ctx.rng.uniform(0.8, 1.4))
+                  x + ctx.rng.uniform(-0.35, 0.35), z + k * ctx.rng.uniform(0.45, 0.9))
         if actors:
             resolve(a, actors, [0.0, 0.0, 1.0])
         actors.append(a)
@@ -192,8 +208,8 @@ def swing(ctx: Context, x: float, z: float, category: str) -> list[Actor]:
     forearm = kp[10] - kp[8]  # right elbow -> right wrist
     rot = rotation_between(far - handle, forearm + np.array([0.0, -0.5, 0.0]) *
                            np.linalg.norm(forearm))
-    tool.vertices = (tool.vertices - handle) @ rot.T
-    tool.collider.vertices = tool.vertices.copy()
+    turned = (tool.vertices - handle) @ rot.T
+    tool.set_vertices(turned, turned.copy())
     palm = person.part_points("right_palm").mean(0)
     hand = person.part_points("right_hand").mean(0)
     out = palm - hand

@@ -10,7 +10,10 @@ from recon.errors import ReconError, input_error
 
 
 def is_scene_folder(folder: Path) -> bool:
-    return (folder / "gt" / "scene.json").is_file() or (folder / "scene.json").is_file()
+    """A benchmark scene (gt/), a recon-scene/1 folder, or a user's scene: image.png with
+    init/humans.json."""
+    return ((folder / "gt" / "scene.json").is_file() or (folder / "scene.json").is_file()
+            or ((folder / "image.png").is_file() and (folder / "init" / "humans.json").is_file()))
 
 
 def data_root(cfg: DictConfig) -> Path:
@@ -45,6 +48,8 @@ def find_scenes(cfg: DictConfig, root: Path | None = None) -> list[Path]:
             raise input_error("config", "data.scenes", missing,
                               f"names of scene folders in {root}")
         found = [p for p in found if p.name in set(wanted)]
+    if cfg.data.root is None and cfg.data.get("suite_scenes") is not None:
+        found = found[: int(cfg.data.suite_scenes)]
     if cfg.data.limit is not None:
         found = found[: int(cfg.data.limit)]
     return found

@@ -37,6 +37,7 @@ if TYPE_CHECKING:
 
 @dataclass(frozen=True)
 class ObjectStageSettings:
+    exemplars: int = 2
     hypotheses: int = 32
     coarse_resolution: int = 64
     coarse_iterations: int = 30
@@ -219,7 +220,7 @@ def fit_object(object_id: str, category: str, exemplars, candidates: list[Candid
     intrinsics = (camera.f, camera.cx, camera.cy)
     pose = Placed(best.rotation, torch.zeros(3, dtype=v.dtype, device=device), best.uvl,
                   torch.tensor(best.log_s, dtype=v.dtype, device=device), intrinsics)
-    parts = {k: torch.as_tensor(np.asarray(ids), dtype=torch.int64, device=device)
+    parts = {k: torch.tensor(np.asarray(ids), dtype=torch.int64, device=device)
              for k, ids in ex.parts.items()}
     eta = best.candidate.eta if best.candidate.eta is not None else np.ones_like(visible)
     return ObjectFit(id=object_id, category=category, exemplar=ex.name, vertices=v,

@@ -1,4 +1,4 @@
-# The way to a cluster: recon-run -m experiment=ablation_grid hydra/launcher=slurm
+# The way to a cluster: recon-run -m +experiment=ablation_grid hydra/launcher=slurm
 #   hydra.launcher.partition=<partition> [hydra.launcher.account=<account>]
 # Every job is one Slurm array task; submitit keeps its logs in <sweep dir>/.submitit/.
 # Point cache.dir (or RECON_CACHE_DIR) at a shared file system so jobs share cached work.
