@@ -54,7 +54,7 @@ class BodyConfig:
 @dataclass
 class HumanWeights:
     collision: float = 10.0
-    depth: float = 100.0
+    depth: float = 300.0
     interaction: float = 0.01
     scale_prior: float = 10.0
     reprojection: float = 50.0  # keeps each person's image position (not ablated)
@@ -84,10 +84,10 @@ class ObjectsStage:
 @dataclass
 class JointWeights:
     h_collision: float = 10.0
-    h_depth: float = 100.0
+    h_depth: float = 300.0
     h_interaction: float = 0.01
     ho_collision: float = 10.0
-    ho_depth: float = 100.0
+    ho_depth: float = 300.0
     ho_interaction: float = 0.05
     ho_interaction_fine: float = 0.2
     occ_sil: float = 10.0
@@ -98,7 +98,7 @@ class JointWeights:
 @dataclass
 class JointStage:
     enabled: bool = True
-    iterations: int = 80
+    iterations: int = 150
     lr: float = 0.01
     optimise_humans: list[str] = field(default_factory=lambda: ["translation", "scale"])
     weights: JointWeights = field(default_factory=JointWeights)

@@ -15,7 +15,13 @@ from recon.losses import SDFGrid, sdf_grid
 from recon.optimize.common import StageRecord
 from recon.optimize.humans import DEFAULT_HUMAN_WEIGHTS, HumanStageSettings
 from recon.optimize.joint import DEFAULT_JOINT_WEIGHTS, JointStageSettings
-from recon.optimize.objects import Candidate, ObjectStageSettings, fit_object
+from recon.optimize.objects import (
+    Candidate,
+    FitResult,
+    ObjectStageSettings,
+    best_fit,
+    object_fit,
+)
 from recon.optimize.state import ObjectFit, Person
 from recon.scene import Instance, Scene, mask_bbox
 
@@ -190,6 +196,33 @@ def _candidates(inp, detections, k, settings: StageSettings, cache, tracker) -> 
     return out
 
 
+def _cached_best_fit(det, exemplars, candidates: list[Candidate], camera, scale_mean: float,
+                     settings: ObjectStageSettings, record: StageRecord,
+                     cache: DiskCache | None, device) -> FitResult:
+    """Stage 2's result for one object, shared through the disk cache by every job whose
+    inputs and object-stage settings are the same (e.g. ablations of the later stages)."""
+    def compute() -> dict[str, np.ndarray]:
+        r = best_fit(det.category, exemplars, candidates, det.mask, camera, scale_mean,
+                     settings, record, device)
+        index = next(i for i, c in enumerate(candidates) if c is r.candidate)
+        return {"exemplar": np.array(r.exemplar), "candidate": np.array(index),
+                "rotation": r.rotation.cpu().numpy(), "uvl": r.uvl.cpu().numpy(),
+                "log_s": np.array(r.log_s), "loss": np.array(r.loss)}
+
+    if cache is None:
+        data = compute()
+    else:
+        parts = [det.mask, camera.K, [camera.width, camera.height], repr(settings),
+                 [e.name for e in exemplars], scale_mean]
+        for c in candidates:
+            parts += [list(c.subset), c.target, c.eta if c.eta is not None else "none"]
+        data = cache.get_or_compute("object_fit", content_key(*parts), compute)
+    return FitResult(str(data["exemplar"]), candidates[int(data["candidate"])],
+                     torch.as_tensor(data["rotation"], device=device),
+                     torch.as_tensor(data["uvl"], device=device), float(data["log_s"]),
+                     float(data["loss"]))
+
+
 def fit_objects(inp, detections, library, settings: StageSettings, cache, device, tracker
                 ) -> tuple[list[ObjectFit], StageRecord]:
     """Stage 2 for every object detection whose category has exemplars."""
@@ -207,8 +240,10 @@ def fit_objects(inp, detections, library, settings: StageSettings, cache, device
             raise ReconError(f"{inp.name}: object {k} ({det.category}) has no usable target mask")
         prior = library.scale_prior(det.category)
         exemplars = library.exemplars(det.category)[: settings.objects.exemplars]
-        fit = fit_object(f"obj{k}", det.category, exemplars, candidates, det.mask, inp.camera,
-                         float(prior.mean), float(prior.std), settings.objects, record, device)
+        result = _cached_best_fit(det, exemplars, candidates, inp.camera, float(prior.mean),
+                                  settings.objects, record, cache, device)
+        fit = object_fit(f"obj{k}", det.category, library.get(result.exemplar), result,
+                         det.mask, inp.camera, float(prior.mean), float(prior.std), device)
         fits.append(fit)
         if tracker is not None:
             with torch.no_grad():

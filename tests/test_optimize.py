@@ -14,7 +14,7 @@ from recon.errors import ReconError
 from recon.objects import load_library
 from recon.optimize.common import StageRecord, check_parameters, weighted_total
 from recon.optimize.humans import HumanStageSettings, optimise_humans
-from recon.optimize.objects import Candidate, ObjectStageSettings, fit_object
+from recon.optimize.objects import Candidate, ObjectStageSettings, best_fit, object_fit
 from recon.optimize.state import Person
 from recon.render import render_meshes, scene_visibility
 from recon.scene import Camera, Instance, Scene
@@ -38,8 +38,9 @@ def test_object_stage_recovers_a_known_pose():
         mask = render_meshes([world], torch.tensor(ex.faces), CAM,
                              with_depth=False).coverage[0].numpy()
     record = StageRecord("objects")
-    fit = fit_object("o0", "bench", [ex], [Candidate((), mask, None)], mask, CAM, 1.0, 0.25,
-                     ObjectStageSettings(), record, "cpu")
+    result = best_fit("bench", [ex], [Candidate((), mask, None)], mask, CAM, 1.0,
+                      ObjectStageSettings(), record, "cpu")
+    fit = object_fit("o0", "bench", ex, result, mask, CAM, 1.0, 0.25, "cpu")
     err = _rotation_error_deg(fit.pose.rotation().numpy(), R.numpy())
     t_err = float(torch.linalg.norm(fit.pose.translation() - t))
     assert err < 10.0, err

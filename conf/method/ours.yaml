@@ -9,7 +9,7 @@ humans:
   optimise: [rotation, translation, scale]
   weights:
     collision: 10.0
-    depth: 100.0
+    depth: 300.0
     interaction: 0.01
     scale_prior: 10.0
     reprojection: 50.0
@@ -24,15 +24,15 @@ objects:
   edge_weight: 0.5
 joint:
   enabled: true
-  iterations: 80
+  iterations: 150
   lr: 0.01
   optimise_humans: [translation, scale]
   weights:
     h_collision: 10.0
-    h_depth: 100.0
+    h_depth: 300.0
     h_interaction: 0.01
     ho_collision: 10.0
-    ho_depth: 100.0
+    ho_depth: 300.0
     ho_interaction: 0.05
     ho_interaction_fine: 0.2
     occ_sil: 10.0

@@ -38,8 +38,8 @@ from recon.optimize.terms import (
 )
 from recon.scene import Camera
 
-DEFAULT_HUMAN_WEIGHTS = {"h_collision": 1.0, "h_depth": 1.0, "h_interaction": 0.05,
-                         "reprojection": 50.0, "scale_prior": 10.0}
+DEFAULT_HUMAN_WEIGHTS = {"h_collision": 10.0, "h_depth": 300.0, "h_interaction": 0.01,
+                         "reprojection": 50.0, "scale_prior": 10.0}  # as conf/method/ours.yaml
 
 
 @dataclass(frozen=True)

@@ -41,16 +41,16 @@ from recon.optimize.terms import (
 from recon.render import RenderSettings, render_meshes
 from recon.scene import Camera, mask_bbox
 
-DEFAULT_JOINT_WEIGHTS = {
-    "h_collision": 1.0, "h_depth": 1.0, "h_interaction": 0.05,
-    "ho_collision": 1.0, "ho_depth": 1.0, "ho_interaction": 0.2, "ho_interaction_fine": 0.5,
+DEFAULT_JOINT_WEIGHTS = {  # as conf/method/ours.yaml
+    "h_collision": 10.0, "h_depth": 300.0, "h_interaction": 0.01,
+    "ho_collision": 10.0, "ho_depth": 300.0, "ho_interaction": 0.05, "ho_interaction_fine": 0.2,
     "occ_sil": 10.0, "scale_prior": 0.1, "reprojection": 50.0,
 }
 
 
 @dataclass(frozen=True)
 class JointStageSettings:
-    iterations: int = 60
+    iterations: int = 150
     lr_human: float = 0.01
     lr_pixels: float = 0.5
     lr_depth: float = 0.01

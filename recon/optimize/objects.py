@@ -194,14 +194,11 @@ def fit_candidate(v: Tensor, faces: Tensor, exemplar: str, extent: float, log_s:
     return FitResult(exemplar, cand, R[k], uvl[k].detach(), log_s, float(best[k]))
 
 
-def fit_object(object_id: str, category: str, exemplars, candidates: list[Candidate],
-               visible: np.ndarray, camera: Camera, scale_mean: float, scale_std: float,
-               settings: ObjectStageSettings, record: StageRecord, device) -> ObjectFit:
-    """Fit every exemplar to every candidate target; keep the lowest L_occ-sil."""
-    from recon.optimize.state import ObjectFit, Placed
-
+def best_fit(category: str, exemplars, candidates: list[Candidate], visible: np.ndarray,
+             camera: Camera, scale_mean: float, settings: ObjectStageSettings,
+             record: StageRecord, device) -> FitResult:
+    """Fit every exemplar to every candidate target; the lowest L_occ-sil wins."""
     best: FitResult | None = None
-    best_ex = None
     log_s = math.log(scale_mean)
     for ex in exemplars:
         v = torch.tensor(np.asarray(ex.vertices), dtype=torch.float32, device=device)
@@ -213,18 +210,30 @@ def fit_object(object_id: str, category: str, exemplars, candidates: list[Candid
             result = fit_candidate(v, faces, ex.name, extent, log_s, cand, camera, visible,
                                    settings, record)
             if best is None or result.loss < best.loss:
-                best, best_ex = result, (ex, v, faces)
+                best = result
     if best is None:
-        raise ReconError(f"object {object_id}: every candidate target mask is empty")
-    ex, v, faces = best_ex
+        raise ReconError(f"{category} object: every candidate target mask is empty")
+    return best
+
+
+def object_fit(object_id: str, category: str, exemplar, result: FitResult,
+               visible: np.ndarray, camera: Camera, scale_mean: float, scale_std: float,
+               device) -> ObjectFit:
+    """The fitted object as the joint stage takes it."""
+    from recon.optimize.state import ObjectFit, Placed
+
+    v = torch.tensor(np.asarray(exemplar.vertices), dtype=torch.float32, device=device)
+    faces = torch.tensor(np.asarray(exemplar.faces), dtype=torch.int64, device=device)
     intrinsics = (camera.f, camera.cx, camera.cy)
-    pose = Placed(best.rotation, torch.zeros(3, dtype=v.dtype, device=device), best.uvl,
-                  torch.tensor(best.log_s, dtype=v.dtype, device=device), intrinsics)
+    pose = Placed(result.rotation.to(device), torch.zeros(3, dtype=v.dtype, device=device),
+                  result.uvl.to(device), torch.tensor(result.log_s, dtype=v.dtype, device=device),
+                  intrinsics)
     parts = {k: torch.tensor(np.asarray(ids), dtype=torch.int64, device=device)
-             for k, ids in ex.parts.items()}
-    eta = best.candidate.eta if best.candidate.eta is not None else np.ones_like(visible)
-    return ObjectFit(id=object_id, category=category, exemplar=ex.name, vertices=v,
-                     faces=faces, part_ids=parts, contacts=dict(ex.contacts),
+             for k, ids in exemplar.parts.items()}
+    cand = result.candidate
+    eta = cand.eta if cand.eta is not None else np.ones_like(visible)
+    return ObjectFit(id=object_id, category=category, exemplar=exemplar.name, vertices=v,
+                     faces=faces, part_ids=parts, contacts=dict(exemplar.contacts),
                      scale_mean=scale_mean, scale_std=scale_std, pose=pose,
-                     target=best.candidate.target, eta=eta, visible_mask=visible,
-                     subset=best.candidate.subset, loss=best.loss)
+                     target=cand.target, eta=eta, visible_mask=visible, subset=cand.subset,
+                     loss=result.loss)
