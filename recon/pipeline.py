@@ -36,6 +36,7 @@ from recon.pipeline_parts import (
     to_scene,
 )
 from recon.scene import Camera, Scene
+from recon.stage_cache import run_stage
 
 log = logging.getLogger(__name__)
 
@@ -127,12 +128,16 @@ def reconstruct_scene(inp: SceneInput, cfg, tracker=None, cache: DiskCache | Non
 
     callback = _callback(tracker)
     if settings.humans_enabled and len(people) > 1:
-        stages.append(optimise_humans(people, person_grids, inp.camera, settings.humans,
-                                      callback))
+        stages.append(run_stage(
+            "humans", lambda cb: optimise_humans(people, person_grids, inp.camera,
+                                                 settings.humans, cb),
+            people, [], inp.camera, settings.humans, cache, callback))
     if settings.joint_enabled and (people or objects):
         object_grids = grids_for_objects(objects, cache)
-        stages.append(optimise_joint(people, objects, person_grids, object_grids, inp.camera,
-                                     settings.joint, callback))
+        stages.append(run_stage(
+            "joint", lambda cb: optimise_joint(people, objects, person_grids, object_grids,
+                                               inp.camera, settings.joint, cb),
+            people, objects, inp.camera, settings.joint, cache, callback))
     result = to_scene(inp, people, objects, model, stage="result", initial=False)
     _log_meshes(tracker, people, objects, with_faces=False)
     return SceneOutcome(init=init, result=result, stages=stages)

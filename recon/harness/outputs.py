@@ -33,7 +33,8 @@ def write_scene_outputs(layout: JobLayout, name: str, image: np.ndarray, init: S
         write_scene(scene if scene.image is not None else replace(scene, image=image), folder)
     records = [{"name": s.name, "seconds": float(s.seconds),
                 "history": {term: [float(v) for v in values]
-                            for term, values in s.history.items()}} for s in stages]
+                            for term, values in s.history.items()},
+                **({"meta": s.meta} if getattr(s, "meta", None) else {})} for s in stages]
     _atomic_write_text(layout.stages(name), json.dumps(records, indent=1))
 
 

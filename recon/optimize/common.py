@@ -28,6 +28,7 @@ class StageRecord:
     name: str
     seconds: float = 0.0
     history: dict[str, list[float]] = field(default_factory=dict)
+    meta: dict = field(default_factory=dict)  # e.g. {"cached": True} when reused from the cache
 
     def add(self, terms: dict[str, float]) -> None:
         for key, value in terms.items():

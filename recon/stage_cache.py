@@ -1,0 +1,105 @@
+"""Share optimisation-stage results between jobs through the disk cache.
+
+A stage is deterministic given its inputs (meshes, poses, masks, camera) and its settings,
+so its outcome — the final parameters and the loss history — is stored under a content key
+of exactly those. Jobs of a sweep that reach a stage with the same inputs (the human stage
+does not depend on τ; ablations of one stage leave the others' inputs unchanged) reuse it.
+A reused stage replays its loss history to the tracker, so recordings stay complete.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import torch
+
+from recon.cache import DiskCache, content_key
+from recon.optimize.common import IterationCallback, StageRecord, Timer
+from recon.optimize.state import ObjectFit, Person
+
+_PERSON_PARAMS = ("omega", "dt", "log_s")
+_OBJECT_PARAMS = ("omega", "uvl", "log_s")
+
+
+def _person_key(p: Person) -> list:
+    return [p.body_full.detach().cpu().numpy(), p.body_proxy.detach().cpu().numpy(),
+            p.R0.cpu().numpy(), p.t0.cpu().numpy(),
+            *[getattr(p, k).detach().cpu().numpy() for k in _PERSON_PARAMS],
+            p.mask if p.mask is not None else "no mask"]
+
+
+def _object_key(o: ObjectFit) -> list:
+    pose = o.pose
+    return [o.exemplar, o.vertices.cpu().numpy(), pose.R0.cpu().numpy(),
+            *[getattr(pose, k).detach().cpu().numpy() for k in _OBJECT_PARAMS],
+            o.target, o.eta, o.visible_mask, o.scale_mean, o.scale_std]
+
+
+def stage_key(name: str, people: list[Person], objects: list[ObjectFit], camera,
+              settings) -> str:
+    parts: list = [name, camera.K, [camera.width, camera.height], repr(settings)]
+    for p in people:
+        parts += _person_key(p)
+    for o in objects:
+        parts += _object_key(o)
+    return content_key(*parts)
+
+
+def _state(people: list[Person], objects: list[ObjectFit], record: StageRecord) -> dict:
+    out: dict[str, np.ndarray] = {"seconds": np.array(record.seconds)}
+    for k, p in enumerate(people):
+        for name in _PERSON_PARAMS:
+            out[f"p{k}/{name}"] = getattr(p, name).detach().cpu().numpy()
+    for k, o in enumerate(objects):
+        for name in _OBJECT_PARAMS:
+            out[f"o{k}/{name}"] = getattr(o.pose, name).detach().cpu().numpy()
+    for term, values in record.history.items():
+        out[f"history/{term}"] = np.asarray(values, dtype=np.float64)
+    return out
+
+
+def _restore(data: dict, people: list[Person], objects: list[ObjectFit], name: str,
+             seconds: float) -> StageRecord:
+    for k, p in enumerate(people):
+        device, dtype = p.t0.device, p.t0.dtype
+        for key in _PERSON_PARAMS:
+            setattr(p, key, torch.as_tensor(data[f"p{k}/{key}"], dtype=dtype, device=device))
+    for k, o in enumerate(objects):
+        device, dtype = o.vertices.device, o.vertices.dtype
+        for key in _OBJECT_PARAMS:
+            setattr(o.pose, key, torch.as_tensor(data[f"o{k}/{key}"], dtype=dtype,
+                                                 device=device))
+    record = StageRecord(name, seconds)
+    for key, values in data.items():
+        if key.startswith("history/"):
+            record.history[key.split("/", 1)[1]] = [float(v) for v in values]
+    return record
+
+
+def run_stage(name: str, run: Callable[[IterationCallback | None], StageRecord],
+              people: list[Person], objects: list[ObjectFit], camera, settings,
+              cache: DiskCache | None, callback: IterationCallback | None) -> StageRecord:
+    """``run(callback)`` unless the cache holds this stage for these inputs and settings;
+    either way the people and objects end in the stage's final state."""
+    if cache is None or not cache.enabled:
+        return run(callback)
+    key = stage_key(name, people, objects, camera, settings)
+    computed: list[StageRecord] = []
+
+    def compute() -> dict[str, np.ndarray]:
+        record = run(callback)
+        computed.append(record)
+        return _state(people, objects, record)
+
+    with Timer() as timer:
+        data = cache.get_or_compute(f"stage_{name}", key, compute)
+    if computed:
+        return computed[0]
+    record = _restore(data, people, objects, name, timer.seconds)
+    record.meta = {"cached": True, "computed_seconds": float(data["seconds"])}
+    if callback is not None:
+        terms = list(record.history)
+        for it in range(len(record.history[terms[0]]) if terms else 0):
+            callback(name, it, {t: record.history[t][it] for t in terms}, None)
+    return record
