@@ -11,6 +11,10 @@ import colorsys
 from dataclasses import dataclass
 
 PERSON = "person"
+
+# Body parts that touch objects (fine interaction), named the same by body models and exemplars.
+BODY_PARTS: tuple[str, ...] = ("left_hand", "right_hand", "left_palm", "right_palm",
+                               "left_foot", "right_foot", "buttocks", "back")
 COCO_PERSON_ID = 1  # COCO category id (not the contiguous index)
 
 

@@ -212,7 +212,10 @@ def _cached_best_fit(det, exemplars, candidates: list[Candidate], camera, scale_
     if cache is None:
         data = compute()
     else:
-        parts = [det.mask, camera.K, [camera.width, camera.height], repr(settings),
+        from recon.stage_cache import method_code_version
+
+        parts = [method_code_version(), det.mask, camera.K, [camera.width, camera.height],
+                 repr(settings),
                  [e.name for e in exemplars], scale_mean]
         for c in candidates:
             parts += [list(c.subset), c.target, c.eta if c.eta is not None else "none"]

@@ -9,7 +9,10 @@ A reused stage replays its loss history to the tracker, so recordings stay compl
 
 from __future__ import annotations
 
+import hashlib
 from collections.abc import Callable
+from functools import lru_cache
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -19,6 +22,22 @@ from recon.optimize.common import IterationCallback, StageRecord, Timer
 from recon.optimize.state import ObjectFit, Person
 
 _PERSON_PARAMS = ("omega", "dt", "log_s")
+_METHOD_CODE = ("optimize", "losses", "render", "perception", "bodies", "objects")
+
+
+@lru_cache(maxsize=1)
+def method_code_version() -> str:
+    """A hash of the sources a stage's result depends on: a cached result made by other code
+    is never reused."""
+    import recon
+
+    base = Path(recon.__file__).parent
+    h = hashlib.sha256()
+    files = [f for pkg in _METHOD_CODE for f in sorted((base / pkg).glob("*.py"))]
+    for f in [*files, *sorted(base.glob("pipeline*.py")), base / "stage_cache.py"]:
+        h.update(str(f.relative_to(base)).encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()[:16]
 _OBJECT_PARAMS = ("omega", "uvl", "log_s")
 
 
@@ -38,7 +57,8 @@ def _object_key(o: ObjectFit) -> list:
 
 def stage_key(name: str, people: list[Person], objects: list[ObjectFit], camera,
               settings) -> str:
-    parts: list = [name, camera.K, [camera.width, camera.height], repr(settings)]
+    parts: list = [name, method_code_version(), camera.K, [camera.width, camera.height],
+                   repr(settings)]
     for p in people:
         parts += _person_key(p)
     for o in objects:

@@ -4,10 +4,9 @@ import numpy as np
 import pytest
 import trimesh
 
-from recon.categories import CATEGORIES, OBJECT_CATEGORIES
+from recon.categories import BODY_PARTS, CATEGORIES, OBJECT_CATEGORIES
 from recon.errors import ReconError
 from recon.objects import build_library, load_library
-from recon.objects.exemplar import BODY_PARTS
 
 MAX_FACES = 2000
 

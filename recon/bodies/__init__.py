@@ -41,12 +41,12 @@ from recon.bodies.loader import load_body_model
 from recon.bodies.poses import POSE_PRESETS, pose_preset
 from recon.bodies.transform import global_transform
 from recon.bodies.types import (
-    BODY_PARTS,
     COCO_KEYPOINT_NAMES,
     BodyModel,
     BodyParams,
     PosedBody,
 )
+from recon.categories import BODY_PARTS
 
 __all__ = [
     "BODY_PARTS",

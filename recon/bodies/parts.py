@@ -21,6 +21,7 @@ import numpy as np
 import torch
 import trimesh
 
+from recon.categories import BODY_PARTS
 from recon.errors import ReconError
 
 PALM_COS = float(np.cos(np.radians(70.0)))
@@ -99,16 +100,7 @@ def derive_part_vertices(
     masks["buttocks"] = hips & facing_back & (y > root_y) & (y < buttocks_lowest_y)
     masks["back"] = group_mask(weights, bone_names, bones.spine) & facing_back & (y < root_y)
     parts = {}
-    for name in (
-        "left_hand",
-        "right_hand",
-        "left_palm",
-        "right_palm",
-        "left_foot",
-        "right_foot",
-        "buttocks",
-        "back",
-    ):
+    for name in BODY_PARTS:
         ids = np.flatnonzero(masks[name])
         if ids.size == 0:
             raise ReconError(f"body part '{name}' has no vertex; check the rig's bone names")

@@ -20,17 +20,6 @@ import torch
 from recon.bodies.transform import global_transform
 from recon.errors import input_error
 
-BODY_PARTS: tuple[str, ...] = (
-    "left_hand",
-    "right_hand",
-    "left_palm",
-    "right_palm",
-    "left_foot",
-    "right_foot",
-    "buttocks",
-    "back",
-)
-
 COCO_KEYPOINT_NAMES: tuple[str, ...] = (
     "nose",
     "left_eye",

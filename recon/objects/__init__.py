@@ -19,7 +19,8 @@ Rest orientations:
 - tennis_racket: long axis x, handle at -x, string face toward -z (as held up to be seen).
 """
 
-from recon.objects.exemplar import BODY_PARTS, Exemplar, ScalePrior
+from recon.categories import BODY_PARTS
+from recon.objects.exemplar import Exemplar, ScalePrior
 from recon.objects.library import CATALOGUE, ObjectLibrary, build_library, load_library
 
 __all__ = ["BODY_PARTS", "CATALOGUE", "Exemplar", "ObjectLibrary", "ScalePrior",

@@ -17,8 +17,9 @@ import manifold3d as mf
 import numpy as np
 import trimesh
 
+from recon.categories import BODY_PARTS
 from recon.errors import ReconError
-from recon.objects.exemplar import BODY_PARTS, Exemplar
+from recon.objects.exemplar import Exemplar
 
 # Modelling frame (x fwd, y up, z to viewer) -> object frame (x right, y down, z away).
 MODEL_TO_OBJECT = np.diag([1.0, -1.0, -1.0])

@@ -13,10 +13,6 @@ from dataclasses import dataclass
 import numpy as np
 import trimesh
 
-# The body-part names used project-wide for contacts.
-BODY_PARTS: tuple[str, ...] = ("left_hand", "right_hand", "left_palm", "right_palm",
-                               "left_foot", "right_foot", "buttocks", "back")
-
 
 @dataclass(frozen=True)
 class ScalePrior:

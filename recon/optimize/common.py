@@ -107,6 +107,21 @@ def should_log(iteration: int, iterations: int, every: int) -> bool:
     return every > 0 and (iteration % every == 0 or iteration == iterations - 1)
 
 
+def record_iteration(stage: str, iteration: int, iterations: int, log_every: int,
+                     terms: dict[str, Tensor], total: Tensor, params: list[Tensor],
+                     record: StageRecord, callback: IterationCallback | None,
+                     meshes: Callable[[], dict[str, np.ndarray]]) -> None:
+    """After an optimiser step: guard the parameters, keep the terms' values, and hand them
+    (with the meshes every ``log_every`` iterations) to the callback."""
+    check_parameters(params, stage)
+    values = {k: float(v.detach()) for k, v in terms.items()}
+    values["total"] = float(total.detach())
+    record.add(values)
+    if callback is not None:
+        logged = meshes() if should_log(iteration, iterations, log_every) else None
+        callback(stage, iteration, values, logged)
+
+
 class Timer:
     def __enter__(self) -> Timer:
         self.start = time.perf_counter()

@@ -21,10 +21,9 @@ from recon.optimize.common import (
     IterationCallback,
     StageRecord,
     Timer,
-    check_parameters,
     loss_camera,
     observed_map,
-    should_log,
+    record_iteration,
     weighted_total,
 )
 from recon.optimize.state import Person
@@ -104,15 +103,10 @@ def optimise_humans(people: list[Person], grids, camera: Camera, settings: Human
             total = weighted_total(terms, w, "humans")
             total.backward()
             optimiser.step()
-            check_parameters(params, "humans")
-            values = {k: float(v.detach()) for k, v in terms.items()}
-            values["total"] = float(total.detach())
-            record.add(values)
-            if callback is not None:
-                meshes = None
-                if should_log(it, settings.iterations, settings.log_every):
-                    meshes = {p.id: p.world("full").detach().cpu().numpy() for p in people}
-                callback("humans", it, values, meshes)
+            record_iteration("humans", it, settings.iterations, settings.log_every, terms,
+                             total, params, record, callback,
+                             lambda: {p.id: p.world("full").detach().cpu().numpy()
+                                      for p in people})
     for p in params:
         p.requires_grad_(False)
     record.seconds = timer.seconds

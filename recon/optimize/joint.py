@@ -20,11 +20,10 @@ from recon.optimize.common import (
     IterationCallback,
     StageRecord,
     Timer,
-    check_parameters,
     loss_camera,
     observed_map,
+    record_iteration,
     resample_mask,
-    should_log,
     square_crop,
     weighted_total,
 )
@@ -138,6 +137,12 @@ def _view(people, objects, person_grids, object_grids) -> tuple[SceneView, list]
     return SceneView(kinds, cats, coll, grids, rend, faces), obj_worlds
 
 
+def _meshes(people: list[Person], objects: list[ObjectFit]) -> dict:
+    out = {p.id: p.world("full").detach().cpu().numpy() for p in people}
+    out.update({o.id: o.world().detach().cpu().numpy() for o in objects})
+    return out
+
+
 def optimise_joint(people: list[Person], objects: list[ObjectFit], person_grids, object_grids,
                    camera: Camera, settings: JointStageSettings,
                    callback: IterationCallback | None = None) -> StageRecord:
@@ -190,16 +195,8 @@ def optimise_joint(people: list[Person], objects: list[ObjectFit], person_grids,
             total = weighted_total(terms, w, "joint")
             total.backward()
             optimiser.step()
-            check_parameters(params, "joint")
-            values = {k: float(v.detach()) for k, v in terms.items()}
-            values["total"] = float(total.detach())
-            record.add(values)
-            if callback is not None:
-                meshes = None
-                if should_log(it, settings.iterations, settings.log_every):
-                    meshes = {p.id: p.world("full").detach().cpu().numpy() for p in people}
-                    meshes.update({o.id: o.world().detach().cpu().numpy() for o in objects})
-                callback("joint", it, values, meshes)
+            record_iteration("joint", it, settings.iterations, settings.log_every, terms, total,
+                             params, record, callback, lambda: _meshes(people, objects))
     for o, uv, d in zip(objects, pix, dep, strict=True):
         o.pose.uvl = torch.cat([uv, d]).detach()
         o.pose.omega = o.pose.omega.detach()
