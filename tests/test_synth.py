@@ -117,3 +117,16 @@ def test_depth_error_grows_with_height_difference(model):
     assert abs(depths[0.5] - z) < 0.15
     assert abs(depths[0.9] - z) > 2 * abs(depths[0.5] - z)
     assert depths[0.1] - depths[0.9] > 0.3
+
+
+def test_cli_reports_an_unwritable_folder_without_a_traceback(tmp_path):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    done = subprocess.run([str(Path(sys.executable).parent / "recon-synth"), "--out",
+                           str(blocker / "suite"), "--count", "1"], capture_output=True, text=True)
+    assert done.returncode == 2
+    assert "cannot write to" in done.stderr and "Traceback" not in done.stderr

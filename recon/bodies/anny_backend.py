@@ -76,6 +76,10 @@ class AnnyBody:
         cache_dir: str | Path | None = None,
         proxy_topology: str = PROXY_TOPOLOGY,
     ):
+        import warp
+
+        warp.config.quiet = True  # anny's skinning starts warp; keep its banner off stdout
+        warp.config.log_level = warp.LOG_WARNING
         import anny
 
         self.device = torch.device(device)

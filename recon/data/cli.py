@@ -49,6 +49,9 @@ def main(argv: list[str] | None = None) -> int:
     except ReconError as err:
         print(f"recon-synth: {err}", file=sys.stderr)
         return 2
+    except OSError as err:
+        print(f"recon-synth: cannot write to {args.out}: {err.strerror or err}", file=sys.stderr)
+        return 2
     print(f"wrote {len(folders)} scenes to {args.out} in {took:.1f} s")
     return 0
 

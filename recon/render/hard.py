@@ -18,6 +18,8 @@ def _warp_backend() -> ModuleType | None:
     try:
         import warp as wp
 
+        wp.config.quiet = True  # no start-up banner on stdout
+        wp.config.log_level = wp.LOG_WARNING  # nor a line per kernel module loaded
         wp.init()
         from recon.render import raster_warp
     except Exception:  # noqa: BLE001 - any failure to start warp means: use torch
