@@ -1,10 +1,14 @@
 """The method end to end for one scene: detect, place people, fit objects, optimise.
 
     detections  -> people placed from the regressor output (depth f / sigma)
-                -> stage 1: human-human optimisation (if the method has it)
                 -> stage 2: object 6-DoF fitting (occluder subsets, inpainting, L_occ-sil)
                 -> initial scene = people as placed + objects as fitted (independent composition)
+                -> stage 1: human-human optimisation (if the method has it)
                 -> stage 3: joint human-object optimisation (if the method has it)
+
+Object fitting does not depend on the people, so it runs first and the initial scene is the
+independent composition every method starts from. Stage results are shared between jobs
+through the disk cache (``recon.stage_cache``).
 
 The job (``recon.harness``) owns folders, metrics and recordings; this module only reads a
 scene folder and returns scenes in the exchange format plus the stages' loss histories.
