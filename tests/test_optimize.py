@@ -101,3 +101,38 @@ def test_non_finite_term_names_the_term():
 def test_zero_weights_leave_nothing_to_optimise():
     with pytest.raises(ReconError, match="weight 0"):
         weighted_total({"h_depth": torch.tensor(1.0)}, {"h_depth": 0.0}, "humans")
+
+
+def test_a_held_handle_does_not_count_as_collision_with_the_hand():
+    """A box 'person' with a 'hand' corner and a box 'object' whose 'handle' end sits in that
+    hand: the human-object term ignores hand and handle when the object is held, and still
+    counts any other overlap."""
+    import trimesh
+
+    from recon.losses import PlacedGrid, sdf_grid
+    from recon.optimize.terms import SceneView, collision_terms, keep_ids
+
+    def box(extents, centre):
+        m = trimesh.creation.box(extents)
+        v, f = trimesh.remesh.subdivide_to_size(m.vertices + centre, m.faces, 0.05)
+        return torch.tensor(v), torch.tensor(f)
+
+    def placed(v, f):
+        eye, zero = torch.eye(3, dtype=v.dtype), torch.zeros(3, dtype=v.dtype)
+        return PlacedGrid(sdf_grid(v, f), eye, zero, torch.tensor(1.0, dtype=v.dtype))
+
+    person, pf = box((0.4, 1.0, 0.3), (0.0, 0.0, 4.0))
+    obj, of = box((0.6, 0.05, 0.05), (0.45, 0.3, 4.0))  # pokes 0.05 m into the body
+    grids = [placed(person, pf), placed(obj, of)]
+    hand = torch.nonzero((person[:, 0] > 0.1) & (person[:, 1] > 0.1)).squeeze(1)
+    handle = torch.nonzero(obj[:, 0] < 0.35).squeeze(1)
+    view = SceneView(["human", "object"], ["person", "bat"], [person, obj], grids,
+                     [person, obj], [pf, of])
+    plain = collision_terms(view, False, True)["ho_collision"]
+    view.ho_vertices = [person[keep_ids(len(person), [hand], "cpu")],
+                        obj[keep_ids(len(obj), [handle], "cpu")]]
+    held = collision_terms(view, False, True)["ho_collision"]
+    assert float(plain) > 0.01
+    assert float(held) < 1e-6
+    view.ho_vertices = [person, None]  # an object nobody holds: everything counts
+    assert torch.isclose(collision_terms(view, False, True)["ho_collision"], plain)

@@ -29,11 +29,13 @@ from recon.optimize.common import (
 )
 from recon.optimize.state import ObjectFit, Person
 from recon.optimize.terms import (
+    HAND_PARTS,
     SceneView,
     body_object_part_pairs,
     collision_terms,
     depth_terms,
     interaction_terms,
+    keep_ids,
     reprojection_term,
     stack_centroids,
 )
@@ -115,7 +117,22 @@ def _parameters(people, objects, settings):
     return [g for g in groups if g["params"]], pix, dep
 
 
-def _view(people, objects, person_grids, object_grids) -> tuple[SceneView, list]:
+def _ho_keep(people: list[Person], objects: list[ObjectFit]) -> list[torch.Tensor | None]:
+    """Per instance, the vertex ids the human-object collision samples against held objects:
+    people without their hands; held objects without their gripped parts; None for objects
+    nobody holds (see ``SceneView.ho_vertices``)."""
+    out: list[torch.Tensor | None] = []
+    for p in people:
+        drop = [p.part_ids[n] for n in HAND_PARTS if n in p.part_ids]
+        out.append(keep_ids(len(p.body_proxy), drop, p.body_proxy.device))
+    for o in objects:
+        held = [o.part_ids[part] for part, body in o.contacts.items()
+                if part in o.part_ids and set(body) & set(HAND_PARTS)]
+        out.append(keep_ids(len(o.vertices), held, o.vertices.device) if held else None)
+    return out
+
+
+def _view(people, objects, person_grids, object_grids, ho_keep=None) -> tuple[SceneView, list]:
     kinds = ["human"] * len(people) + ["object"] * len(objects)
     cats = ["person"] * len(people) + [o.category for o in objects]
     coll, grids, rend, faces = [], [], [], []
@@ -134,7 +151,9 @@ def _view(people, objects, person_grids, object_grids) -> tuple[SceneView, list]
                                 torch.exp(o.pose.log_s)))
         rend.append(w)
         faces.append(o.faces)
-    return SceneView(kinds, cats, coll, grids, rend, faces), obj_worlds
+    ho = None if ho_keep is None else [
+        None if k is None else v[k] for v, k in zip(coll, ho_keep, strict=True)]
+    return SceneView(kinds, cats, coll, grids, rend, faces, ho), obj_worlds
 
 
 def _meshes(people: list[Person], objects: list[ObjectFit]) -> dict:
@@ -164,6 +183,7 @@ def optimise_joint(people: list[Person], objects: list[ObjectFit], person_grids,
         {n_h + k: o.contacts for k, o in enumerate(objects)})
     with torch.no_grad():
         reference = stack_centroids([p.world("proxy") for p in people]) if people else None
+    ho_keep = _ho_keep(people, objects)
     groups, pix, dep = _parameters(people, objects, settings)
     optimiser = torch.optim.Adam(groups)
     params = [t for g in groups for t in g["params"]]
@@ -172,7 +192,7 @@ def optimise_joint(people: list[Person], objects: list[ObjectFit], person_grids,
             optimiser.zero_grad(set_to_none=True)
             for o, uv, d in zip(objects, pix, dep, strict=True):
                 o.pose.uvl = torch.cat([uv, d])
-            view, obj_worlds = _view(people, objects, person_grids, object_grids)
+            view, obj_worlds = _view(people, objects, person_grids, object_grids, ho_keep)
             terms = {}
             terms.update(collision_terms(view, w.get("h_collision", 0) > 0,
                                          w.get("ho_collision", 0) > 0))

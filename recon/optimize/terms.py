@@ -19,10 +19,12 @@ from recon.losses import (
     BoxOverlap3D,
     PartPair,
     PlacedGrid,
+    boxes_overlap,
     coarse_interaction,
     depth_order_loss,
     fine_interaction,
     kind_pair_mask,
+    pair_collision,
     scene_collision,
 )
 from recon.render import RenderSettings, render_meshes
@@ -39,6 +41,22 @@ class SceneView:
     grids: list[PlacedGrid]
     render_vertices: list[Tensor]  # (V_k, 3) world, meshes to render for depth
     render_faces: list[Tensor]
+    # For objects held in the hands (a contact part touches hands or palms): per instance the
+    # collision vertices the human-object term samples for such an object — people without
+    # their hands, the object without its held parts (handle, handlebar, keyboard), since a
+    # grip encloses them. None for objects nobody holds (and when not given): all vertices.
+    ho_vertices: list[Tensor | None] | None = None
+
+
+HAND_PARTS = ("left_hand", "right_hand", "left_palm", "right_palm")
+
+
+def keep_ids(count: int, drop: list[Tensor], device) -> Tensor:
+    """(K,) ids of ``count`` vertices without those in ``drop``."""
+    keep = torch.ones(count, dtype=torch.bool, device=device)
+    for ids in drop:
+        keep[ids.to(device)] = False
+    return torch.nonzero(keep).squeeze(1)
 
 
 def collision_terms(view: SceneView, want_h: bool, want_ho: bool) -> dict[str, Tensor]:
@@ -47,9 +65,21 @@ def collision_terms(view: SceneView, want_h: bool, want_ho: bool) -> dict[str, T
         mask = kind_pair_mask(view.kinds, "human", "human")
         out["h_collision"] = scene_collision(view.grids, view.collision_vertices, mask).total
     if want_ho and "human" in view.kinds and "object" in view.kinds:
-        mask = kind_pair_mask(view.kinds, "human", "object")
-        mask = mask | mask.T
-        out["ho_collision"] = scene_collision(view.grids, view.collision_vertices, mask).total
+        coll = view.collision_vertices
+        grip = view.ho_vertices or [None] * len(coll)
+        total = None
+        for h, kind_h in enumerate(view.kinds):
+            for o, kind_o in enumerate(view.kinds):
+                if kind_h != "human" or kind_o != "object" or not boxes_overlap(coll[h], coll[o]):
+                    continue
+                held = grip[o] is not None
+                v_h = grip[h] if held and grip[h] is not None else coll[h]
+                v_o = grip[o] if held else coll[o]
+                pair = (pair_collision(view.grids[h], v_o, view.grids[o].translation)
+                        + pair_collision(view.grids[o], v_h, view.grids[h].translation))
+                total = pair if total is None else total + pair
+        out["ho_collision"] = total if total is not None else \
+            view.collision_vertices[0].sum() * 0.0
     return out
 
 
