@@ -101,6 +101,9 @@ class JointStage:
     iterations: int = 150
     lr: float = 0.01
     optimise_humans: list[str] = field(default_factory=lambda: ["translation", "scale"])
+    # human-object collision ignores hands and the gripped part of held objects (off: it
+    # lowered E_HO-depth on synth-v1 but raised collisions on a held-out suite)
+    grip_exclusion: bool = False
     weights: JointWeights = field(default_factory=JointWeights)
 
 

@@ -69,6 +69,7 @@ def stage_settings(cfg) -> StageSettings:
                                optimise_humans=tuple(m.joint.optimise_humans), weights=jw,
                                use_eta=fit.eta, resolution=int(cfg.render.resolution),
                                crop_expansion=float(cfg.render.crop_expansion),
+                               grip_exclusion=bool(m.joint.get("grip_exclusion", False)),
                                log_every=log_every)
     occlusion = {k: cfg.occlusion[k] for k in
                  ("iou_threshold", "max_occluders", "inpainter", "dilate", "radius")}

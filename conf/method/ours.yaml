@@ -27,6 +27,7 @@ joint:
   iterations: 150
   lr: 0.01
   optimise_humans: [translation, scale]
+  grip_exclusion: false  # true: HO collision ignores hands and gripped parts of held objects
   weights:
     h_collision: 10.0
     h_depth: 300.0

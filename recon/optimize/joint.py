@@ -62,6 +62,7 @@ class JointStageSettings:
     silhouette_resolution: int = 96
     use_eta: bool = True
     crop_expansion: float = 0.3
+    grip_exclusion: bool = False
     log_every: int = 10
 
 
@@ -183,7 +184,7 @@ def optimise_joint(people: list[Person], objects: list[ObjectFit], person_grids,
         {n_h + k: o.contacts for k, o in enumerate(objects)})
     with torch.no_grad():
         reference = stack_centroids([p.world("proxy") for p in people]) if people else None
-    ho_keep = _ho_keep(people, objects)
+    ho_keep = _ho_keep(people, objects) if settings.grip_exclusion else None
     groups, pix, dep = _parameters(people, objects, settings)
     optimiser = torch.optim.Adam(groups)
     params = [t for g in groups for t in g["params"]]
