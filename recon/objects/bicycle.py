@@ -65,6 +65,23 @@ def _parts() -> tuple[PartRule, ...]:
     )
 
 
+def _pieces(frame, bb, rear_axle, front_axle, radius: float, tyre: float, saddle, bar,
+            grips) -> tuple[Piece, ...]:
+    """The named pieces every bicycle design is made of."""
+    drivetrain, right_pedal, left_pedal = _drivetrain(bb, 0.17)
+    return (
+        Piece("frame", frame + drivetrain),
+        Piece("rear_wheel", filled_wheel(rear_axle, radius, tyre, 0.005, HUB_HALF + 0.01)),
+        Piece("front_wheel", filled_wheel(front_axle, radius, tyre, 0.005, HUB_HALF + 0.01)),
+        Piece("saddle", saddle),
+        Piece("handlebar", bar),
+        Piece("left_grip", grips[-1.0]),
+        Piece("right_grip", grips[1.0]),
+        Piece("left_pedal", left_pedal),
+        Piece("right_pedal", right_pedal),
+    )
+
+
 def road() -> Design:
     """Road bicycle: 700c wheels (0.67 m), 0.98 m wheelbase, diamond frame, drop bars."""
     radius = 0.335
@@ -87,18 +104,7 @@ def road() -> Design:
                     for s in (-1.0, 1.0)])
     grips = {s: rod((0.42, 0.835, s * 0.2), (0.51, 0.81, s * 0.2), 0.017, 8)
              for s in (-1.0, 1.0)}
-    drivetrain, right_pedal, left_pedal = _drivetrain(bb, 0.17)
-    pieces = (
-        Piece("frame", frame + drivetrain),
-        Piece("rear_wheel", filled_wheel(rear_axle, radius, 0.028, 0.005, HUB_HALF + 0.01)),
-        Piece("front_wheel", filled_wheel(front_axle, radius, 0.028, 0.005, HUB_HALF + 0.01)),
-        Piece("saddle", saddle),
-        Piece("handlebar", bar),
-        Piece("left_grip", grips[-1.0]),
-        Piece("right_grip", grips[1.0]),
-        Piece("left_pedal", left_pedal),
-        Piece("right_pedal", right_pedal),
-    )
+    pieces = _pieces(frame, bb, rear_axle, front_axle, radius, 0.028, saddle, bar, grips)
     return Design("bicycle", "road", "road bicycle, front wheel at +x, drive side toward -z "
                   "(the camera)", pieces, _parts())
 
@@ -130,17 +136,6 @@ def city() -> Design:
                     for s in (-1.0, 1.0)])
     grips = {s: rod((0.25, 1.03, s * 0.25), (0.17, 1.035, s * 0.31), 0.018, 6)
              for s in (-1.0, 1.0)}
-    drivetrain, right_pedal, left_pedal = _drivetrain(bb, 0.17)
-    pieces = (
-        Piece("frame", frame + drivetrain),
-        Piece("rear_wheel", filled_wheel(rear_axle, radius, 0.042, 0.005, HUB_HALF + 0.01)),
-        Piece("front_wheel", filled_wheel(front_axle, radius, 0.042, 0.005, HUB_HALF + 0.01)),
-        Piece("saddle", saddle),
-        Piece("handlebar", bar),
-        Piece("left_grip", grips[-1.0]),
-        Piece("right_grip", grips[1.0]),
-        Piece("left_pedal", left_pedal),
-        Piece("right_pedal", right_pedal),
-    )
+    pieces = _pieces(frame, bb, rear_axle, front_axle, radius, 0.042, saddle, bar, grips)
     return Design("bicycle", "city", "step-through city bicycle with mudguards, front wheel at "
                   "+x, drive side toward -z (the camera)", pieces, _parts())
