@@ -7,14 +7,12 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
-import trimesh
 import yaml
 
 from recon.harness.layout import JobLayout
 from recon.harness.outputs import write_metrics_csv, write_scene_metrics, write_scene_outputs
 from recon.harness.status import JobStatus, SceneStatus, write_status
-from recon.scene import Camera, Instance, Scene
+from recon.scene import Scene
 
 SCENES = ("s0", "s1", "s2")
 VERSIONS = {"recon-coherent": "0.1.0", "torch": "2.13.0+cpu", "numpy": "2.4.6"}
@@ -62,17 +60,9 @@ class Stage:
 
 def tiny_scene(shift: float) -> Scene:
     """A person-sized box and a bench-sized box over a 64 x 48 image."""
-    cam = Camera.default(64, 48)
-    image = np.random.default_rng(0).integers(0, 255, (48, 64, 3), dtype=np.uint8)
-    person = trimesh.creation.box((0.5, 1.2, 0.4))
-    bench = trimesh.creation.box((0.8, 0.4, 0.4))
-    return Scene(cam, [
-        Instance("h0", "human", "person",
-                 (person.vertices + [-0.3, 0.0, 4.0]).astype(np.float32), np.asarray(person.faces)),
-        Instance("o0", "object", "bench",
-                 (bench.vertices + [0.4 + shift, 0.3, 4.2]).astype(np.float32),
-                 np.asarray(bench.faces)),
-    ], image=image)
+    from test_study_support import tiny_scene as boxes
+
+    return boxes(shift, seed=0)
 
 
 def write_config(folder: Path, ablation: str, tau: float, seed: int = 0) -> None:
