@@ -1,11 +1,12 @@
 """Score methods on a benchmark suite: the four E-metrics, ground-truth errors and timings.
 
     python benchmarks/method_suite.py --suite DIR [--limit N] [--methods independent phosa ours]
-        [--override key=value ...]
+        [--override key=value ...] [--csv FILE]
 
 Prints, per method, the metrics averaged over images (eval.metrics.average_over_images), the
 share of interpenetrating candidate pairs relative to ``independent``, per-stage times and
-peak resident memory. Without --suite it uses the built-in default suite.
+peak resident memory. Without --suite it uses the built-in default suite. --csv writes every
+scene's metrics (one row per method and scene) for a closer look.
 """
 
 from __future__ import annotations
@@ -40,12 +41,13 @@ def main() -> None:
     p.add_argument("--methods", nargs="+", default=["independent", "phosa", "ours"])
     p.add_argument("--override", nargs="*", default=[])
     p.add_argument("--threads", type=int, default=1)
+    p.add_argument("--csv", default=None, help="write per-scene metrics to this CSV file")
     args = p.parse_args()
     torch.set_num_threads(args.threads)
     root = args.suite or str(ensure_default_suite())
     limit = [f"data.limit={args.limit}"] if args.limit else []
     folders = find_scenes(compose_config([f"data.root={root}", *limit]))
-    summary = {}
+    summary, per_scene = {}, []
     for method in args.methods:
         cfg = compose_config([f"method={method}", "tracker=none", *args.override])
         rows, init_rows, times = [], [], defaultdict(list)
@@ -59,12 +61,18 @@ def main() -> None:
                 times[stage.name].append(stage.seconds)
             rows.append(metrics.score_scene(out.result, gt=inp.gt, init=out.init))
             init_rows.append(metrics.score_scene(out.init, gt=inp.gt))
+            per_scene.append({"method": method, "scene": folder.name,
+                              "seconds": times["scene"][-1], **rows[-1]})
             print(f"  {method:12s} {folder.name:16s} {times['scene'][-1]:6.1f} s  "
                   + " ".join(f"{k}={_fmt(rows[-1].get(k))}" for k in KEYS[:4]), flush=True)
         avg = metrics.average_over_images(rows)
         avg["collide_pct"] = _pooled_collisions(rows)
         avg["collide_pct_init"] = _pooled_collisions(init_rows)
         summary[method] = (avg, times, time.perf_counter() - start)
+    if args.csv:
+        import pandas as pd
+
+        pd.DataFrame(per_scene).to_csv(args.csv, index=False)
     base = summary.get("independent", (None,))[0]
     print(f"\n{len(folders)} scenes from {root}; torch threads {args.threads}")
     print("| method | " + " | ".join(KEYS) + " | colliding pairs % | vs independent |")

@@ -30,6 +30,7 @@ INPAINTERS = ("telea", "ns", "biharmonic")
 DEVICES = ("cpu", "cuda", "auto")
 TRACKERS = ("rerun", "none")
 HUMAN_DOF = ("rotation", "translation", "scale")
+DEPTH_NORMALISATIONS = ("image", "pair")
 
 
 @dataclass
@@ -84,10 +85,10 @@ class ObjectsStage:
 @dataclass
 class JointWeights:
     h_collision: float = 10.0
-    h_depth: float = 300.0
+    h_depth: float = 10.0
     h_interaction: float = 0.01
     ho_collision: float = 10.0
-    ho_depth: float = 300.0
+    ho_depth: float = 10.0
     ho_interaction: float = 0.05
     ho_interaction_fine: float = 0.2
     occ_sil: float = 10.0
@@ -101,9 +102,20 @@ class JointStage:
     iterations: int = 150
     lr: float = 0.01
     optimise_humans: list[str] = field(default_factory=lambda: ["translation", "scale"])
+    lr_rotation: float = 0.003  # objects' rotation (axis-angle, rad per step)
     # human-object collision ignores hands and the gripped part of held objects (off: it
     # lowered E_HO-depth on synth-v1 but raised collisions on a held-out suite)
     grip_exclusion: bool = False
+    # how the depth-order terms are normalised: "image" (mean over the image's pixels) or
+    # "pair" (per pair, mean over its contested pixels; recon.losses.depth_order)
+    depth_normalisation: str = "pair"
+    # the collision weights grow geometrically to this multiple over the iterations
+    collision_ramp: float = 20.0
+    # candidate depths per instance tried along its viewing rays before the gradient steps
+    # (0: off), within exp(+-depth_search_range) of where it is
+    depth_search: int = 9
+    depth_search_range: float = 0.4
+    depth_search_people: bool = True  # people slide too (before the objects)
     weights: JointWeights = field(default_factory=JointWeights)
 
 
@@ -240,6 +252,13 @@ def validate(cfg: DictConfig) -> None:
     for stage in ("humans", "joint"):
         for term, weight in cfg.method[stage].weights.items():
             _check_range(f"method.{stage}.weights.{term}", weight, 0.0)
+    _check_choice("method.joint.depth_normalisation", cfg.method.joint.depth_normalisation,
+                  DEPTH_NORMALISATIONS)
+    _check_range("method.joint.lr_rotation", cfg.method.joint.lr_rotation, 0.0)
+    _check_range("method.joint.collision_ramp", cfg.method.joint.collision_ramp, 1.0)
+    _check_range("method.joint.depth_search", cfg.method.joint.depth_search, 0, 64)
+    _check_range("method.joint.depth_search_range", cfg.method.joint.depth_search_range, 0.0,
+                 1.0)
     _check_range("method.objects.hypotheses", cfg.method.objects.hypotheses, 1)
     _check_range("method.objects.exemplars", cfg.method.objects.exemplars, 1)
     _check_range("method.objects.edge_weight", cfg.method.objects.edge_weight, 0.0)

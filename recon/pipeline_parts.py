@@ -66,10 +66,18 @@ def stage_settings(cfg) -> StageSettings:
     jw.update(ablated_weights(raw, ab))
     jw["occ_sil"] = occ_sil  # no_occ_sil keeps a plain masked L2 (no eta), not no silhouette
     joint = JointStageSettings(iterations=int(m.joint.iterations), lr_human=float(m.joint.lr),
+                               lr_rotation=float(m.joint.get("lr_rotation", 0.01)),
                                optimise_humans=tuple(m.joint.optimise_humans), weights=jw,
                                use_eta=fit.eta, resolution=int(cfg.render.resolution),
                                crop_expansion=float(cfg.render.crop_expansion),
                                grip_exclusion=bool(m.joint.get("grip_exclusion", False)),
+                               depth_normalisation=str(m.joint.get("depth_normalisation",
+                                                                   "image")),
+                               collision_ramp=float(m.joint.get("collision_ramp", 1.0)),
+                               depth_search=int(m.joint.get("depth_search", 0)),
+                               depth_search_range=float(m.joint.get("depth_search_range", 0.4)),
+                               depth_search_people=bool(m.joint.get("depth_search_people",
+                                                                    True)),
                                log_every=log_every)
     occlusion = {k: cfg.occlusion[k] for k in
                  ("iou_threshold", "max_occluders", "inpainter", "dilate", "radius")}

@@ -156,6 +156,8 @@ def test_cache_dir_follows_the_environment(monkeypatch, tmp_path):
     ("tracker.log_every=0", "tracker.log_every"),
     ("data.limit=0", "data.limit"),
     ("body=smplx", "body.model_path"),
+    ("method.joint.depth_normalisation=pixels", "method.joint.depth_normalisation"),
+    ("method.joint.collision_ramp=0.5", "method.joint.collision_ramp"),
 ])
 def test_validation_names_the_bad_key(override, key):
     with pytest.raises(ReconError, match=f"'{key}'"):

@@ -95,6 +95,57 @@ def test_matches_naive_loop_on_random_scene():
     assert (front[~cover.any(0)] == -1).all()
 
 
+def _naive_pair(depth, cover, observed, max_gap=None):
+    """Per unordered pair {a, b}: sum of the costs of its wrong pixels (observed one, the other
+    rendered in front) over its pixels observed as a or b where both render."""
+    n, h, w = depth.shape
+    cost, contested = {}, {}
+    for r in range(h):
+        for c in range(w):
+            y = int(observed[r, c])
+            if y < 0 or not cover[y, r, c]:
+                continue
+            ks = [k for k in range(n) if cover[k, r, c]]
+            for b in ks:
+                if b != y:
+                    key = (min(y, b), max(y, b))
+                    contested[key] = contested.get(key, 0) + 1
+            front = min(ks, key=lambda k: float(depth[k, r, c]))
+            if front != y:
+                gap = float(depth[y, r, c] - depth[front, r, c])
+                gap = min(gap, max_gap) if max_gap is not None else gap
+                key = (min(y, front), max(y, front))
+                cost[key] = cost.get(key, 0.0) + math.log1p(math.exp(gap))
+    return sum(v / contested[k] for k, v in cost.items())
+
+
+def test_pair_reduction_is_the_mean_over_each_pairs_contested_pixels():
+    depth, cover = _two_strips()
+    y = _observed(1)
+    y[:2, 3:6] = 0  # 6 of the 12 overlap pixels observed as 0 (right), 6 as 1 (wrong)
+    # pair {0, 1}: 12 contested pixels, 6 wrong
+    got = depth_order_loss(depth, cover, y, reduction="pair").item()
+    assert got == pytest.approx(6 * math.log1p(math.exp(1.0)) / 12)
+    # the same share of a pair wrong costs the same however large the overlap
+    big_d, big_c, big_y = torch.cat([depth] * 5, 1), torch.cat([cover] * 5, 1), torch.cat([y] * 5)
+    assert depth_order_loss(big_d, big_c, big_y, reduction="pair").item() == pytest.approx(got)
+    assert depth_order_loss(big_d, big_c, big_y, reduction="sum").item() == pytest.approx(
+        5 * depth_order_loss(depth, cover, y, reduction="sum").item())
+
+
+def test_pair_reduction_matches_naive_loop_and_gradcheck():
+    g = torch.Generator().manual_seed(3)
+    depth = (torch.rand(4, 8, 9, generator=g, dtype=D) * 4 + 1).requires_grad_(True)
+    cover = torch.rand(4, 8, 9, generator=g) > 0.4
+    observed = torch.randint(-1, 4, (8, 9), generator=g)
+    for max_gap in (None, 1.5):
+        got = depth_order_loss(depth, cover, observed, max_gap=max_gap, reduction="pair")
+        assert got.item() == pytest.approx(_naive_pair(depth.detach(), cover, observed, max_gap))
+        assert got.item() > 0
+    assert torch.autograd.gradcheck(
+        lambda d: depth_order_loss(d, cover, observed, reduction="pair"), (depth,))
+
+
 def test_gradcheck_depth():
     g = torch.Generator().manual_seed(1)
     depth = (torch.rand(3, 6, 7, generator=g, dtype=D) * 3 + 1).requires_grad_(True)

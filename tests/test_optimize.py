@@ -136,3 +136,80 @@ def test_a_held_handle_does_not_count_as_collision_with_the_hand():
     assert float(held) < 1e-6
     view.ho_vertices = [person, None]  # an object nobody holds: everything counts
     assert torch.isclose(collision_terms(view, False, True)["ho_collision"], plain)
+
+
+def _surfboard_in_front(model):
+    """A person at 4 m and an upright surfboard between them and the camera (3.4 m), with the
+    visible masks of that truth; the board is then placed behind the person (4.7 m) with the
+    same projection, as a silhouette fit that got the depth wrong would."""
+    from recon.objects import load_library
+    from recon.optimize.state import ObjectFit, Placed
+
+    person = _people(model, gap=0.0)[0]
+    ex = load_library().get("surfboard/shortboard")
+    v = torch.tensor(ex.vertices, dtype=torch.float32)
+    faces = torch.tensor(ex.faces, dtype=torch.int64)
+    R0 = torch.tensor([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])  # long axis up
+    intr = (CAM.f, CAM.cx, CAM.cy)
+    truth = Placed.from_translation(R0, torch.tensor([0.0, 0.3, 3.4]), torch.tensor(0.0), intr)
+    with torch.no_grad():
+        vis = scene_visibility(render_meshes([person.world("full"), truth.apply(v)],
+                                             [person.faces, faces], CAM)).instance.numpy()
+    person.mask = vis == 0
+    k = 4.7 / 3.4
+    uvl = truth.uvl.clone()
+    uvl[2] = math.log(4.7)
+    pose = Placed(R0, torch.zeros(3), uvl, torch.tensor(math.log(k)), intr)
+    parts = {n: torch.tensor(np.asarray(ids)) for n, ids in ex.parts.items()}
+    with torch.no_grad():
+        target = render_meshes([pose.apply(v)], faces, CAM, with_depth=False).coverage[0].numpy()
+    board = ObjectFit(id="o0", category="surfboard", exemplar=ex.name, vertices=v, faces=faces,
+                      part_ids=parts, contacts=dict(ex.contacts), scale_mean=1.0,
+                      scale_std=0.25, pose=pose, target=target, eta=np.ones_like(target),
+                      visible_mask=vis == 1)
+    return person, board
+
+
+@pytest.mark.parametrize("people_slide", [False, True])
+def test_joint_stage_brings_an_object_to_its_observed_side_of_a_person(people_slide):
+    """The depth search slides the board in front of the person (or, when people take part,
+    the person behind the board) along the viewing rays — gradient steps alone stop at the
+    person's back, the collision term walls the board off: the order becomes right, they do
+    not interpenetrate, and the board's silhouette stays where the image has it."""
+    from eval import metrics
+    from recon.bodies import load_body_model
+    from recon.optimize.joint import JointStageSettings, optimise_joint
+    from recon.pipeline_parts import grids_for_objects, grids_for_people
+
+    model = load_body_model("anny")
+    person, board = _surfboard_in_front(model)
+
+    def scene() -> Scene:
+        with torch.no_grad():
+            return Scene(CAM, [
+                Instance("h0", "human", "person", person.world("full").numpy(),
+                         person.faces.numpy(), mask=person.mask),
+                Instance("o0", "object", "surfboard", board.world().numpy(),
+                         board.faces.numpy(), mask=board.visible_mask)])
+
+    before = metrics.score_scene(scene())
+    assert before["E_HO-depth"] > 90
+    weights = dict(JointStageSettings().weights, ho_depth=10.0, h_depth=10.0)
+    settings = JointStageSettings(weights=weights, depth_normalisation="pair",
+                                  collision_ramp=20.0, depth_search=9,
+                                  depth_search_people=people_slide)
+    record = optimise_joint([person], [board], grids_for_people([person], None),
+                            grids_for_objects([board], None), CAM, settings)
+    moved = record.meta["depth_search"]
+    assert moved["o0"] < 0.85 or moved.get("h0", 1.0) > 1.15, moved  # board 4.7 m -> 3.5 m
+    assert ("h0" in moved) == people_slide
+    with torch.no_grad():
+        assert float(board.world()[:, 2].mean()) < float(person.world("full")[:, 2].mean())
+    after = metrics.score_scene(scene())
+    assert after["E_HO-depth"] < 10, after["E_HO-depth"]
+    assert after["n_colliding_HO"] == 0, after["HO-pen_max_cm"]
+    with torch.no_grad():
+        sil = render_meshes([board.world()], board.faces, CAM,
+                            with_depth=False).coverage[0].numpy()
+    iou = (sil & board.target).sum() / (sil | board.target).sum()
+    assert iou > 0.9, iou

@@ -12,6 +12,14 @@ Every penalised pixel costs at least log 2 (the difference is positive there). `
 (PHOSA: 2) saturates the gradient beyond that depth gap; None leaves it unclamped. Dividing by the
 image's pixel count makes the loss the mean over the image, so a weight keeps its meaning when
 the optimisation runs at another resolution; ``reduction="sum"`` returns the plain sum.
+
+``reduction="pair"`` divides each penalised pixel by the number of *contested* pixels of its
+unordered pair {y, ybar} — pixels observed as either of the two where both render, the pixels
+E-depth counts for the pair — so the loss is a sum over pairs of (cost of the wrong pixels / the
+pair's contested pixels). A pair that overlaps on a few pixels (a racket over a face) then pulls
+as hard as one that overlaps on thousands, as it weighs in the image's E-depth, while a few
+wrong pixels of a large, mostly right overlap stay a small share; the value no longer depends
+on the resolution either.
 Pixels where the observed instance does not render are the silhouette loss's business.
 """
 
@@ -40,7 +48,7 @@ def rendered_front(depth: Tensor, coverage: Tensor) -> Tensor:
 
 def depth_order_loss(depth: Tensor, coverage: Tensor, observed: Tensor,
                      pair_mask: Tensor | None = None, max_gap: float | None = None,
-                     reduction: Literal["image", "sum"] = "image") -> Tensor:
+                     reduction: Literal["image", "sum", "pair"] = "image") -> Tensor:
     """The ordinal depth loss above; returns ().
 
     depth: (N, H, W) rendered depth (any value where not covered, e.g. a far value);
@@ -65,8 +73,30 @@ def depth_order_loss(depth: Tensor, coverage: Tensor, observed: Tensor,
     gap = d_seen - d_front
     if max_gap is not None:
         gap = gap.clamp(max=max_gap)
+    if reduction == "pair":
+        count = contested_counts(coverage, observed, pair_mask)  # (N, N)
+        count = count + count.T  # unordered pairs
+        weight = 1.0 / count[seen[wrong], front[wrong]].to(depth.dtype)
+        return (F.softplus(gap) * weight).sum()
     total = F.softplus(gap).sum()
     return total / (h * w) if reduction == "image" else total
+
+
+def contested_counts(coverage: Tensor, observed: Tensor, pair_mask: Tensor | None = None
+                     ) -> Tensor:
+    """(N, N) long: [a, b] = pixels observed as a where a and b both render (a != b, and
+    pair_mask[a, b] when given). No gradient."""
+    with torch.no_grad():
+        n = coverage.shape[0]
+        seen = observed.long().clamp(min=0)
+        base = (observed >= 0) & coverage.gather(0, seen[None])[0]  # observed instance renders
+        out = torch.zeros(n, n, dtype=torch.long, device=coverage.device)
+        for b in range(n):
+            hit = base & coverage[b] & (seen != b)
+            out[:, b] = torch.bincount(seen[hit], minlength=n)
+        if pair_mask is not None:
+            out = out * pair_mask.long()
+        return out
 
 
 def _check(depth: Tensor, coverage: Tensor, observed: Tensor, pair_mask: Tensor | None,
@@ -88,5 +118,5 @@ def _check(depth: Tensor, coverage: Tensor, observed: Tensor, pair_mask: Tensor 
             raise input_error(None, "pair_mask", pair_mask.dtype, "a bool tensor")
     if max_gap is not None and not max_gap > 0:
         raise input_error(None, "max_gap", max_gap, "a positive number or None")
-    if reduction not in ("image", "sum"):
-        raise input_error(None, "reduction", reduction, "'image' or 'sum'")
+    if reduction not in ("image", "sum", "pair"):
+        raise input_error(None, "reduction", reduction, "'image', 'sum' or 'pair'")

@@ -7,10 +7,23 @@
 
 plus the people's reprojection anchor (see the human stage). The objects' silhouettes are
 rendered in their own crops against the target each object was fitted to.
+
+Three choices make the depth order reachable (each a setting, see JointStageSettings):
+- before any gradient step, a *depth search* slides each instance along its viewing rays
+  (which leaves its projection unchanged) when that at least halves the depth-order terms and
+  lowers the joint loss: gradient steps cannot carry one instance through another, since the
+  collision term walls it off;
+- the depth-order terms are normalised per pair, over the pair's contested pixels, so a small
+  overlap (a racket over a face) counts as much as it does in E-depth;
+- the collision weights grow geometrically over the iterations (continuation), so order is
+  settled first and separation enforced last.
+An object's size is parametrised relative to its depth (log s = log_rel + l), so a depth step
+alone slides it along its ray, as the people's scale about the camera centre does.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import torch
@@ -43,8 +56,8 @@ from recon.render import RenderSettings, render_meshes
 from recon.scene import Camera, mask_bbox
 
 DEFAULT_JOINT_WEIGHTS = {  # as conf/method/ours.yaml
-    "h_collision": 10.0, "h_depth": 300.0, "h_interaction": 0.01,
-    "ho_collision": 10.0, "ho_depth": 300.0, "ho_interaction": 0.05, "ho_interaction_fine": 0.2,
+    "h_collision": 10.0, "h_depth": 10.0, "h_interaction": 0.01,
+    "ho_collision": 10.0, "ho_depth": 10.0, "ho_interaction": 0.05, "ho_interaction_fine": 0.2,
     "occ_sil": 10.0, "scale_prior": 0.1, "reprojection": 50.0,
 }
 
@@ -55,7 +68,7 @@ class JointStageSettings:
     lr_human: float = 0.01
     lr_pixels: float = 0.5
     lr_depth: float = 0.01
-    lr_rotation: float = 0.01
+    lr_rotation: float = 0.003
     optimise_humans: tuple[str, ...] = ("translation", "scale")
     weights: dict[str, float] = field(default_factory=lambda: dict(DEFAULT_JOINT_WEIGHTS))
     resolution: int = 160
@@ -63,6 +76,16 @@ class JointStageSettings:
     use_eta: bool = True
     crop_expansion: float = 0.3
     grip_exclusion: bool = False
+    depth_normalisation: str = "pair"  # or "image": see recon.losses.depth_order
+    # continuation: the collision weights grow geometrically from w (first iteration) to
+    # w * collision_ramp (last), so instances may first pass each other to reach the observed
+    # depth order, then are pushed apart
+    collision_ramp: float = 20.0
+    # before the gradient steps, try this many depths per instance along its viewing rays
+    # within exp(+-depth_search_range) of where it is (0 or 1: off); see _search_depths
+    depth_search: int = 9
+    depth_search_range: float = 0.4
+    depth_search_people: bool = True  # people take part in the search (else objects only)
     log_every: int = 10
 
 
@@ -109,13 +132,89 @@ def _parameters(people, objects, settings):
         depth.requires_grad_(True)
         pix.append(uv)
         dep.append(depth)
-        o.pose.log_s.requires_grad_(True)
-        obj_scale.append(o.pose.log_s)
+        # Size relative to depth: with log_s = log_rel + l, moving l alone slides the object
+        # along its viewing ray without changing its projection (as people's scale does).
+        log_rel = (o.pose.log_s - depth[0]).detach().clone()
+        log_rel.requires_grad_(True)
+        obj_scale.append(log_rel)
     groups = [{"params": human, "lr": settings.lr_human},
               {"params": rot, "lr": settings.lr_rotation},
               {"params": pix, "lr": settings.lr_pixels},
               {"params": dep + obj_scale, "lr": settings.lr_depth}]
-    return [g for g in groups if g["params"]], pix, dep
+    return [g for g in groups if g["params"]], pix, dep, obj_scale
+
+
+def _ramped(weights: dict[str, float], settings: JointStageSettings, it: int
+            ) -> dict[str, float]:
+    if settings.collision_ramp == 1.0 or settings.iterations < 2:
+        return weights
+    factor = settings.collision_ramp ** (it / (settings.iterations - 1))
+    return {k: v * factor if k in ("h_collision", "ho_collision") else v
+            for k, v in weights.items()}
+
+
+def _search_depths(people: list[Person], objects: list[ObjectFit], joint_terms,
+                   settings: JointStageSettings) -> dict[str, float]:
+    """Slide each instance along its viewing rays — people by their scale about the camera
+    centre, objects by translation and scale times k — which leaves its projection unchanged, to
+    one of ``depth_search`` candidates k, log-spaced over ``exp(+-depth_search_range)``; people
+    then objects, one at a time, the others where they are. Gradient steps cannot take one
+    instance through another — the collision term walls it off — so an initialisation that put
+    a person or an object on the wrong side would otherwise stay there.
+
+    The search is for depth order only: an instance moves only to a k whose weighted
+    depth-order terms are at most half those where it is, and among those to the one with the
+    lowest joint loss (first iteration's weights); when nothing is out of order, no k qualifies
+    or none lowers the joint loss, it stays. Returns the chosen factor per instance id."""
+    r = settings.depth_search_range
+    factors = torch.exp(torch.linspace(-r, r, settings.depth_search)).tolist()
+    weights = _ramped(settings.weights, settings, 0)
+    depth_weights = {k: v for k, v in weights.items() if k in ("h_depth", "ho_depth")}
+    chosen: dict[str, float] = {}
+
+    def evaluate() -> tuple[float, float]:
+        terms = joint_terms()
+        total = float(weighted_total(terms, weights, "joint"))
+        order = sum(float(terms[k]) * w for k, w in depth_weights.items() if k in terms)
+        return total, order
+
+    def person_slider(p: Person):
+        log_s = p.log_s.clone()
+
+        def slide(k: float) -> None:
+            p.log_s = log_s + math.log(k)
+        return slide
+
+    def object_slider(o: ObjectFit):
+        uvl, log_s = o.pose.uvl.clone(), o.pose.log_s.clone()
+        step = torch.tensor([0.0, 0.0, 1.0], dtype=uvl.dtype, device=uvl.device)
+
+        def slide(k: float) -> None:
+            o.pose.uvl = uvl + math.log(k) * step
+            o.pose.log_s = log_s + math.log(k)
+        return slide
+
+    movers = ([(p.id, person_slider(p)) for p in people]
+              + [(o.id, object_slider(o)) for o in objects])
+    with torch.no_grad():
+        for instance_id, slide in movers:
+            total_1, order_1 = evaluate()
+            best = (total_1, 1.0)
+            for k in factors if order_1 > 0 else ():  # nothing out of order: stay
+                slide(k)
+                total, order = evaluate()
+                if order <= 0.5 * order_1 and total < best[0]:
+                    best = (total, k)
+            slide(best[1])
+            chosen[instance_id] = best[1]
+    return chosen
+
+
+def _set_poses(objects: list[ObjectFit], pix: list[torch.Tensor], dep: list[torch.Tensor],
+               rel: list[torch.Tensor]) -> None:
+    for o, uv, d, r in zip(objects, pix, dep, rel, strict=True):
+        o.pose.uvl = torch.cat([uv, d])
+        o.pose.log_s = r + d[0]
 
 
 def _ho_keep(people: list[Person], objects: list[ObjectFit]) -> list[torch.Tensor | None]:
@@ -185,41 +284,49 @@ def optimise_joint(people: list[Person], objects: list[ObjectFit], person_grids,
     with torch.no_grad():
         reference = stack_centroids([p.world("proxy") for p in people]) if people else None
     ho_keep = _ho_keep(people, objects) if settings.grip_exclusion else None
-    groups, pix, dep = _parameters(people, objects, settings)
-    optimiser = torch.optim.Adam(groups)
-    params = [t for g in groups for t in g["params"]]
+    means = torch.tensor([1.0] * n_h + [o.scale_mean for o in objects], device=device)
+    stds = torch.tensor([0.1] * n_h + [o.scale_std for o in objects], device=device)
+
+    def joint_terms() -> dict[str, torch.Tensor]:
+        view, obj_worlds = _view(people, objects, person_grids, object_grids, ho_keep)
+        terms = {}
+        terms.update(collision_terms(view, w.get("h_collision", 0) > 0,
+                                     w.get("ho_collision", 0) > 0))
+        terms.update(depth_terms(view, observed, cam, w.get("h_depth", 0) > 0,
+                                 w.get("ho_depth", 0) > 0,
+                                 reduction=settings.depth_normalisation))
+        terms.update(interaction_terms(view, part_pairs, w.get("h_interaction", 0) > 0,
+                                       w.get("ho_interaction", 0) > 0,
+                                       w.get("ho_interaction_fine", 0) > 0))
+        if objects and w.get("occ_sil", 0) > 0:
+            terms["occ_sil"] = sil.loss(objects, obj_worlds)
+        scales = [p.log_s.exp() for p in people] + [o.pose.log_s.exp() for o in objects]
+        terms["scale_prior"] = scale_prior(torch.stack(scales), means, stds)
+        if people:
+            terms["reprojection"] = reprojection_term(
+                stack_centroids(view.collision_vertices[:n_h]), reference, camera)
+        return terms
+
     with Timer() as timer:
+        if settings.depth_search > 1 and people and objects:
+            record.meta["depth_search"] = _search_depths(
+                people if settings.depth_search_people else [], objects, joint_terms, settings)
+        groups, pix, dep, rel = _parameters(people, objects, settings)
+        optimiser = torch.optim.Adam(groups)
+        params = [t for g in groups for t in g["params"]]
         for it in range(settings.iterations):
             optimiser.zero_grad(set_to_none=True)
-            for o, uv, d in zip(objects, pix, dep, strict=True):
-                o.pose.uvl = torch.cat([uv, d])
-            view, obj_worlds = _view(people, objects, person_grids, object_grids, ho_keep)
-            terms = {}
-            terms.update(collision_terms(view, w.get("h_collision", 0) > 0,
-                                         w.get("ho_collision", 0) > 0))
-            terms.update(depth_terms(view, observed, cam, w.get("h_depth", 0) > 0,
-                                     w.get("ho_depth", 0) > 0))
-            terms.update(interaction_terms(view, part_pairs, w.get("h_interaction", 0) > 0,
-                                           w.get("ho_interaction", 0) > 0,
-                                           w.get("ho_interaction_fine", 0) > 0))
-            if objects and w.get("occ_sil", 0) > 0:
-                terms["occ_sil"] = sil.loss(objects, obj_worlds)
-            scales = [p.log_s.exp() for p in people] + [o.pose.log_s.exp() for o in objects]
-            means = [1.0] * n_h + [o.scale_mean for o in objects]
-            stds = [0.1] * n_h + [o.scale_std for o in objects]
-            terms["scale_prior"] = scale_prior(torch.stack(scales),
-                                               torch.tensor(means, device=device),
-                                               torch.tensor(stds, device=device))
-            if people:
-                terms["reprojection"] = reprojection_term(
-                    stack_centroids(view.collision_vertices[:n_h]), reference, camera)
-            total = weighted_total(terms, w, "joint")
+            _set_poses(objects, pix, dep, rel)
+            terms = joint_terms()
+            total = weighted_total(terms, _ramped(w, settings, it), "joint")
             total.backward()
             optimiser.step()
             record_iteration("joint", it, settings.iterations, settings.log_every, terms, total,
                              params, record, callback, lambda: _meshes(people, objects))
-    for o, uv, d in zip(objects, pix, dep, strict=True):
-        o.pose.uvl = torch.cat([uv, d]).detach()
+    with torch.no_grad():
+        _set_poses(objects, pix, dep, rel)
+    for o in objects:
+        o.pose.uvl = o.pose.uvl.detach()
         o.pose.omega = o.pose.omega.detach()
         o.pose.log_s = o.pose.log_s.detach()
     for p in params:

@@ -84,8 +84,10 @@ def collision_terms(view: SceneView, want_h: bool, want_ho: bool) -> dict[str, T
 
 
 def depth_terms(view: SceneView, observed: Tensor, camera: Camera, want_h: bool,
-                want_ho: bool, max_gap: float | None = 2.0) -> dict[str, Tensor]:
-    """Render every instance's full mesh once; observed: (H, W) instance map at ``camera``."""
+                want_ho: bool, max_gap: float | None = 2.0, reduction: str = "image"
+                ) -> dict[str, Tensor]:
+    """Render every instance's full mesh once; observed: (H, W) instance map at ``camera``;
+    ``reduction``: "image" or "pair" (see ``recon.losses.depth_order_loss``)."""
     if not (want_h or want_ho) or len(view.kinds) < 2:
         return {}
     out_r = render_meshes(view.render_vertices, view.render_faces, camera,
@@ -94,11 +96,13 @@ def depth_terms(view: SceneView, observed: Tensor, camera: Camera, want_h: bool,
     device = observed.device
     if want_h and view.kinds.count("human") > 1:
         mask = kind_pair_mask(view.kinds, "human", "human").to(device)
-        out["h_depth"] = depth_order_loss(out_r.depth, out_r.coverage, observed, mask, max_gap)
+        out["h_depth"] = depth_order_loss(out_r.depth, out_r.coverage, observed, mask, max_gap,
+                                          reduction)
     if want_ho and "human" in view.kinds and "object" in view.kinds:
         mask = kind_pair_mask(view.kinds, "human", "object").to(device)
         mask = mask | mask.T
-        out["ho_depth"] = depth_order_loss(out_r.depth, out_r.coverage, observed, mask, max_gap)
+        out["ho_depth"] = depth_order_loss(out_r.depth, out_r.coverage, observed, mask, max_gap,
+                                          reduction)
     return out
 
 
