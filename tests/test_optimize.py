@@ -138,10 +138,10 @@ def test_a_held_handle_does_not_count_as_collision_with_the_hand():
     assert torch.isclose(collision_terms(view, False, True)["ho_collision"], plain)
 
 
-def _surfboard_in_front(model):
+def _surfboard_in_front(model, start_depth: float = 4.7):
     """A person at 4 m and an upright surfboard between them and the camera (3.4 m), with the
-    visible masks of that truth; the board is then placed behind the person (4.7 m) with the
-    same projection, as a silhouette fit that got the depth wrong would."""
+    visible masks of that truth; the board is then placed at ``start_depth`` (default behind
+    the person) with the same projection, as a silhouette fit that got the depth wrong would."""
     from recon.objects import load_library
     from recon.optimize.state import ObjectFit, Placed
 
@@ -156,9 +156,9 @@ def _surfboard_in_front(model):
         vis = scene_visibility(render_meshes([person.world("full"), truth.apply(v)],
                                              [person.faces, faces], CAM)).instance.numpy()
     person.mask = vis == 0
-    k = 4.7 / 3.4
+    k = start_depth / 3.4
     uvl = truth.uvl.clone()
-    uvl[2] = math.log(4.7)
+    uvl[2] = math.log(start_depth)
     pose = Placed(R0, torch.zeros(3), uvl, torch.tensor(math.log(k)), intr)
     parts = {n: torch.tensor(np.asarray(ids)) for n, ids in ex.parts.items()}
     with torch.no_grad():
@@ -213,3 +213,24 @@ def test_joint_stage_brings_an_object_to_its_observed_side_of_a_person(people_sl
                             with_depth=False).coverage[0].numpy()
     iou = (sil & board.target).sum() / (sil | board.target).sum()
     assert iou > 0.9, iou
+
+
+def test_depth_search_leaves_a_right_order_alone_and_the_collision_weights_ramp():
+    from recon.bodies import load_body_model
+    from recon.optimize.joint import JointStageSettings, _ramped, optimise_joint
+    from recon.pipeline_parts import grids_for_objects, grids_for_people
+
+    person, board = _surfboard_in_front(load_body_model("anny"), start_depth=3.4)
+    settings = JointStageSettings(iterations=1, depth_search=9)
+    record = optimise_joint([person], [board], grids_for_people([person], None),
+                            grids_for_objects([board], None), CAM, settings)
+    assert record.meta["depth_search"] == {"h0": 1.0, "o0": 1.0}
+    ramp = JointStageSettings(iterations=5, collision_ramp=16.0)
+    w = ramp.weights
+    assert _ramped(w, ramp, 0) == w
+    last = _ramped(w, ramp, 4)
+    assert last["ho_collision"] == pytest.approx(16 * w["ho_collision"])
+    assert last["h_collision"] == pytest.approx(16 * w["h_collision"])
+    assert _ramped(w, ramp, 2)["ho_collision"] == pytest.approx(4 * w["ho_collision"])
+    assert {k: v for k, v in last.items() if "collision" not in k} == \
+        {k: v for k, v in w.items() if "collision" not in k}
