@@ -25,7 +25,7 @@ from recon.harness.scenes import find_scenes
 from recon.pipeline import load_scene_input, reconstruct_scene
 
 KEYS = ("E_H-col", "E_H-depth", "E_HO-col", "E_HO-depth", "H-pen_cm", "HO-pen_cm", "PCDR",
-        "trans_err_m", "v2v_err_m", "rot_err_deg")
+        "trans_err_m", "v2v_err_m", "rot_err_deg", "rot_err_sym_deg")
 
 
 def _pooled_collisions(rows: list[dict]) -> float | None:

@@ -124,3 +124,34 @@ def test_surface_centroid_ignores_mesh_density():
     all_faces = np.concatenate([faces[2:], dense_f + len(mesh.vertices)])
     assert np.allclose(surface_centroid(vertices, all_faces), 0.0, atol=1e-9)
     assert np.abs(vertices.mean(axis=0)).max() > 0.05
+
+
+def _box_with_bump(rotation: np.ndarray, centre) -> Instance:
+    """A box with a small box on its +x face: the same shape after a half-turn about x, not
+    about y or z."""
+    body = trimesh.creation.box(extents=EXTENTS)
+    bump = trimesh.creation.box(extents=[0.1, 0.1, 0.1])
+    bump.apply_translation([0.2, 0.0, 0.0])
+    mesh = trimesh.util.concatenate([body, bump])
+    v = mesh.vertices @ rotation.T + centre
+    return Instance("o", "object", "bench", v.astype(np.float32), mesh.faces.astype(np.int64))
+
+
+def test_symmetric_rotation_error_forgives_only_the_shapes_own_half_turns():
+    from eval.metrics.ground_truth import self_symmetries
+
+    r_gt = Rotation.from_rotvec([0.3, -0.2, 0.5]).as_matrix()
+    gt = Scene(CAMERA, [_box_with_bump(r_gt, [0, 0, 3])])
+    assert len(self_symmetries(gt.instances[0].vertices)) == 2  # identity, half-turn about x
+    for axis, sym in (([1, 0, 0], 0.0), ([0, 1, 0], 180.0), ([0, 0, 1], 180.0)):
+        turn = Rotation.from_rotvec(np.pi * np.array(axis, float)).as_matrix()
+        pred = Scene(CAMERA, [_box_with_bump(r_gt @ turn, [0.05, 0, 3])])
+        m = score_scene(pred, gt=gt)
+        assert m["rot_err_deg"] == pytest.approx(180.0, abs=1e-3)
+        assert m["rot_err_sym_deg"] == pytest.approx(sym, abs=1e-3), axis
+    small = Rotation.from_rotvec([0.0, np.radians(25), 0.0]).as_matrix()
+    m = score_scene(Scene(CAMERA, [_box_with_bump(r_gt @ small, [0, 0, 3])]), gt=gt)
+    assert m["rot_err_deg"] == pytest.approx(25.0, abs=1e-3)
+    assert m["rot_err_sym_deg"] == pytest.approx(25.0, abs=1e-3)
+    # a plain box is its own image under all three half-turns
+    assert len(self_symmetries(box_instance("b", "object", [0, 0, 3]).vertices)) == 4

@@ -73,7 +73,7 @@ def test_report_of_a_real_sweep(sweep):
     table1 = text.split("## Table 1")[1].split("\n## ")[0]
     (line,) = [ln for ln in table1.splitlines() if ln.startswith("| ours / full / τ=0.3 |")]
     cells = [c.strip().strip("*") for c in line.strip().strip("|").split("|")]
-    for column, metric in ((5, "PCDR"), (6, "trans_err_m"), (8, "v2v_err_m")):
+    for column, metric in ((5, "PCDR"), (6, "trans_err_m"), (9, "v2v_err_m")):
         value = metrics_of(full)[(scene, metric)]
         want = "n/a" if value == "" else f"{number(float(value))}"
         assert cells[column].split("**")[0].split(" ")[0] == want, metric

@@ -10,6 +10,14 @@ Rotation error of an object: when the two meshes have the same vertex count, the
 that best aligns the centred predicted vertices to the centred ground-truth vertices (Kabsch,
 vertices taken as corresponding); otherwise the angle between ``meta["rotation"]`` (a 3x3
 list, object to camera) of both instances when both carry one; otherwise not available.
+
+Symmetry-aware rotation error (``rot_err_sym_deg``): many objects look the same after a
+half-turn (a racket or a bat about its long axis, a skateboard about its vertical axis), so
+an image cannot tell such poses apart and ``rot_err_deg`` reads ~180 deg for them. The
+ground-truth mesh's self-symmetries are found among the half-turns about its principal axes
+(accepted when the turned vertices lie within ``SYMMETRY_TOL`` of the longest extent of the
+mesh, mean nearest-vertex distance); the error is the smallest over the ground-truth pose and
+its symmetric equivalents.
 """
 
 from __future__ import annotations
@@ -23,6 +31,7 @@ from recon.errors import ReconError, input_error
 from recon.scene import Instance, Scene
 
 SAME_LAYER_M = 0.2  # BEV: two instances share a depth layer when |dz| < 0.2 m
+SYMMETRY_TOL = 0.02  # of the longest extent: a half-turn maps the mesh onto itself
 MIN_MATCH_IOU = 0.5
 
 
@@ -93,16 +102,41 @@ def rotation_angle_deg(rotation: np.ndarray) -> float:
     return float(np.degrees(np.arccos(cos)))
 
 
-def object_rotation_error(pred: Instance, gt: Instance) -> float | None:
-    """Rotation error (degrees) of an object; see the module docstring for the rule."""
+def object_rotation_error(pred: Instance, gt: Instance, symmetric: bool = False
+                          ) -> float | None:
+    """Rotation error (degrees) of an object; see the module docstring for the rule. With
+    ``symmetric``, the smallest error over the ground truth's self-symmetries."""
+    turns = self_symmetries(gt.vertices) if symmetric else [np.eye(3)]
     if len(pred.vertices) == len(gt.vertices):
-        r = kabsch_rotation(np.asarray(pred.vertices, np.float64),
-                            np.asarray(gt.vertices, np.float64))
-        return rotation_angle_deg(r)
+        p = np.asarray(pred.vertices, np.float64)
+        g = np.asarray(gt.vertices, np.float64)
+        g = g - g.mean(0)
+        return min(rotation_angle_deg(kabsch_rotation(p, g @ s.T)) for s in turns)
     if "rotation" in pred.meta and "rotation" in gt.meta:
         r_pred, r_gt = _meta_rotation(pred), _meta_rotation(gt)
-        return rotation_angle_deg(r_pred @ r_gt.T)
+        return min(rotation_angle_deg(r_pred @ (s @ r_gt).T) for s in turns)
     return None
+
+
+def self_symmetries(vertices: np.ndarray, tol: float = SYMMETRY_TOL) -> list[np.ndarray]:
+    """The identity and each half-turn about a principal axis of ``vertices`` (V, 3) (about
+    their mean) that maps them onto themselves: mean distance from each turned vertex to the
+    nearest vertex at most ``tol`` times the longest extent. Rotations in the vertices' frame."""
+    from scipy.spatial import cKDTree
+
+    x = np.asarray(vertices, np.float64)
+    x = x - x.mean(0)
+    extent = float(np.ptp(x, axis=0).max()) if len(x) else 0.0
+    out = [np.eye(3)]
+    if extent <= 0:
+        return out
+    tree = cKDTree(x)
+    _, axes = np.linalg.eigh(x.T @ x)
+    for a in axes.T:
+        turn = 2.0 * np.outer(a, a) - np.eye(3)
+        if tree.query(x @ turn.T)[0].mean() <= tol * extent:
+            out.append(turn)
+    return out
 
 
 def _meta_rotation(inst: Instance) -> np.ndarray:
@@ -144,7 +178,7 @@ def ground_truth_metrics(scene: Scene, gt: Scene, same_layer_m: float = SAME_LAY
                     == depth_relation(cen_gt[i][2], cen_gt[j][2], same_layer_m))
             correct[family].append(100.0 * same)
     trans = {"human": [], "object": []}
-    v2v, rot = [], []
+    v2v, rot, rot_sym = [], [], []
     for m, cp, cg in zip(matches, cen_pred, cen_gt, strict=True):
         trans[m.pred.kind].append(float(np.linalg.norm(cp - cg)))
         if len(m.pred.vertices) == len(m.gt.vertices):
@@ -154,6 +188,7 @@ def ground_truth_metrics(scene: Scene, gt: Scene, same_layer_m: float = SAME_LAY
             err = object_rotation_error(m.pred, m.gt)
             if err is not None:
                 rot.append(err)
+                rot_sym.append(object_rotation_error(m.pred, m.gt, symmetric=True))
     return {
         "PCDR": _mean(correct["H"] + correct["HO"]),
         "PCDR_H": _mean(correct["H"]),
@@ -162,6 +197,7 @@ def ground_truth_metrics(scene: Scene, gt: Scene, same_layer_m: float = SAME_LAY
         "trans_err_H_m": _mean(trans["human"]),
         "trans_err_O_m": _mean(trans["object"]),
         "rot_err_deg": _mean(rot),
+        "rot_err_sym_deg": _mean(rot_sym),
         "v2v_err_m": _mean(v2v),
         "n_matched": len(matches),
     }

@@ -16,11 +16,13 @@ from eval.aggregate import Job, SweepTable
 from eval.metrics import E_METRICS
 from eval.report.stats import CI_METHOD, NOT_AVAILABLE, Summary, cell, number, summarise
 
-GT_METRICS: tuple[str, ...] = ("PCDR", "trans_err_m", "rot_err_deg", "v2v_err_m")
+GT_METRICS: tuple[str, ...] = ("PCDR", "trans_err_m", "rot_err_deg", "rot_err_sym_deg",
+                                "v2v_err_m")
 TABLE_METRICS: tuple[str, ...] = E_METRICS + GT_METRICS
 HIGHER_IS_BETTER = frozenset({"PCDR"})
 UNITS = {"E_H-col": "%", "E_H-depth": "%", "E_HO-col": "%", "E_HO-depth": "%", "PCDR": "%",
-         "trans_err_m": "m", "rot_err_deg": "deg", "v2v_err_m": "m"}
+         "trans_err_m": "m", "rot_err_deg": "deg", "rot_err_sym_deg": "deg",
+         "v2v_err_m": "m"}
 
 
 def usable_jobs(sweep: SweepTable) -> list[Job]:
