@@ -24,8 +24,8 @@ import numpy as np
 import torch
 
 from recon.cache import DiskCache
-from recon.data.humans_json import HumanInit, read_humans
 from recon.errors import ReconError, input_error
+from recon.inputs.humans_json import HumanInit, read_humans
 from recon.optimize.common import StageRecord, Timer
 from recon.optimize.humans import optimise_humans
 from recon.optimize.joint import optimise_joint

@@ -10,9 +10,9 @@ import pytest
 import torch
 
 from recon.data.generate import generate_suite
-from recon.data.humans_json import read_humans
 from recon.data.regressor import simulate_regressor
 from recon.data.synth import KINDS
+from recon.inputs.humans_json import read_humans
 from recon.objects import load_library
 from recon.render import render_meshes, scene_visibility
 from recon.scene_io import read_scene

@@ -21,9 +21,9 @@ import torch
 from recon.data import paint
 from recon.data import templates as T
 from recon.data.contact import GT_TOLERANCE, penetration_depth
-from recon.data.humans_json import write_humans
 from recon.data.synth import ComposedScene, SynthSettings, compose_scene, regressor_outputs
 from recon.errors import ReconError
+from recon.inputs.humans_json import write_humans
 from recon.render import RenderSettings, render_meshes, shade
 from recon.scene import Instance, Scene, mask_bbox
 from recon.scene_io import write_scene

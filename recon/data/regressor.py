@@ -23,7 +23,7 @@ import numpy as np
 import torch
 
 from recon.bodies import BodyParams
-from recon.data.humans_json import HumanInit, WeakPerspective
+from recon.inputs.humans_json import HumanInit, WeakPerspective
 from recon.scene import Camera
 
 

@@ -19,9 +19,9 @@ import numpy as np
 from recon.data import templates as T
 from recon.data.actors import Actor
 from recon.data.contact import GT_TOLERANCE, penetration_depth, rotation_x
-from recon.data.humans_json import HumanInit
 from recon.data.regressor import simulate_regressor
 from recon.errors import ReconError
+from recon.inputs.humans_json import HumanInit
 from recon.scene import Camera
 
 KINDS = ("hh", "ho", "mixed", "occluded")
