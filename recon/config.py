@@ -42,6 +42,9 @@ class DataConfig:
     scenes: list[str] | None = None  # keep only these scene names
     detector: str = "colour_key"  # colour_key | coco
     detections: str = "detections.json"  # per-scene COCO results file (detector=coco)
+    # ignore each scene's camera.json and use PHOSA's f = long image side (robustness to an
+    # unknown focal length)
+    assume_default_focal: bool = False
 
 
 @dataclass

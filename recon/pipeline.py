@@ -62,14 +62,18 @@ class SceneOutcome:
     stages: list[StageRecord]
 
 
-def load_scene_input(folder: str | Path) -> SceneInput:
-    """Read a benchmark scene folder (``image.png``, ``init/humans.json``, optional ``gt/``).
+def load_scene_input(folder: str | Path, assume_default_focal: bool = False) -> SceneInput:
+    """Read a scene folder (``image.png``, ``init/humans.json``, optional ``camera.json`` and
+    ``gt/``).
 
-    The camera comes from the ground truth when present, else from the humans file's image
-    size with the default intrinsics (f = long side, centred principal point).
+    The camera comes from ``camera.json`` when the folder has one (a photo's EXIF intrinsics,
+    or the benchmark's), else — and always with ``assume_default_focal`` — PHOSA's rule:
+    f = the long image side, principal point at the centre. The ground truth is read for
+    scoring only; the method never takes anything from it.
     """
     import cv2
 
+    from recon.inputs.camera_json import read_camera
     from recon.scene_io import read_scene
 
     folder = Path(folder)
@@ -83,7 +87,11 @@ def load_scene_input(folder: str | Path) -> SceneInput:
     humans, header = read_humans(folder / "init" / "humans.json")
     gt = read_scene(folder / "gt", load_image=False) if (folder / "gt" / "scene.json").is_file() \
         else None
-    camera = gt.camera if gt is not None else Camera.default(image.shape[1], image.shape[0])
+    camera_path = folder / "camera.json"
+    if camera_path.is_file() and not assume_default_focal:
+        camera, _ = read_camera(camera_path)
+    else:
+        camera = Camera.default(image.shape[1], image.shape[0])
     if (camera.height, camera.width) != image.shape[:2]:
         raise input_error(image_path, "image size", f"{image.shape[1]}x{image.shape[0]}",
                           f"{camera.width}x{camera.height} as the scene's camera says")

@@ -3,3 +3,4 @@
 root: null
 detector: coco
 detections: detections.json
+assume_default_focal: false  # true: ignore camera.json, f = long image side

@@ -6,3 +6,4 @@ limit: null         # first N scenes, sorted by name
 scenes: null        # e.g. [scene_000, scene_003]
 detector: colour_key
 detections: detections.json
+assume_default_focal: false  # true: ignore camera.json, f = long image side

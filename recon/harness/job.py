@@ -157,7 +157,7 @@ def run_scene(ctx: JobContext, folder: Path) -> SceneStatus:
     name = folder.name
     start = time.perf_counter()
     try:
-        inp = load_scene_input(folder)
+        inp = load_scene_input(folder, bool(ctx.cfg.data.assume_default_focal))
         ctx.tracker.start_scene(name, inp.camera, inp.image, {"scene_folder": str(folder)})
         outcome = reconstruct_scene(inp, ctx.cfg, tracker=ctx.tracker, cache=ctx.cache,
                                     device=ctx.device)
