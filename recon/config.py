@@ -36,7 +36,10 @@ DEPTH_NORMALISATIONS = ("image", "pair")
 @dataclass
 class DataConfig:
     root: str | None = None  # a folder of scene folders; null = the built-in suite
-    suite: str = "synth-v1"  # name of the built-in suite used when root is null
+    suite: str = "synth-v2"  # name of the built-in suite used when root is null
+    # built-in suite only: tune (the only split to tune on) or test (published figures);
+    # synth-v1 has one split and ignores this
+    split: str = "test"
     suite_scenes: int | None = 12  # built-in suite only: its first N scenes (null = all 24)
     limit: int | None = None  # take the first N scenes (sorted by name)
     scenes: list[str] | None = None  # keep only these scene names
@@ -227,6 +230,10 @@ def validate(cfg: DictConfig) -> None:
     _check_choice("method.name", cfg.method.name, METHODS)
     _check_choice("ablation.name", cfg.ablation.name, ABLATIONS)
     _check_choice("data.detector", cfg.data.detector, DETECTORS)
+    if cfg.data.root is None:
+        from recon.data.suite import resolve_split
+
+        resolve_split(str(cfg.data.suite), str(cfg.data.split))  # names the bad key
     _check_choice("body.model", cfg.body.model, BODY_MODELS)
     _check_choice("occlusion.inpainter", cfg.occlusion.inpainter, INPAINTERS)
     _check_choice("optim.device", cfg.optim.device, DEVICES)

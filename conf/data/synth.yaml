@@ -1,7 +1,8 @@
 root: null          # null: the built-in synthetic suite (generated into the cache on first use)
-suite: synth-v1
-suite_scenes: 12    # built-in suite only: the first 12 scenes (3 per kind) keep the default run
-                    # under 10 minutes; null runs all 24
+suite: synth-v2     # synth-v2 (default) | synth-v1 (the earlier benchmark, for comparison)
+split: test         # synth-v2: tune (tune settings here only) | test (published figures)
+suite_scenes: 12    # built-in suite only: the split's first 12 scenes (3 per kind) keep the
+                    # default run under 10 minutes from a cold cache; null runs all 24
 limit: null         # first N scenes, sorted by name
 scenes: null        # e.g. [scene_000, scene_003]
 detector: colour_key

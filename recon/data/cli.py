@@ -15,13 +15,17 @@ def _parser() -> argparse.ArgumentParser:
 
     p = argparse.ArgumentParser(
         prog="recon-synth",
-        description="Generate benchmark scenes (image.png, gt/ in recon-scene/1, init/humans.json "
-                    "with a simulated regressor output). Same seed -> byte-identical files.")
+        description="Generate benchmark scenes (image.png, camera.json, gt/ in recon-scene/1, "
+                    "init/humans.json with a simulated regressor output). Same seed -> "
+                    "byte-identical files.")
     p.add_argument("--out", required=True, type=Path, help="output folder (created)")
     p.add_argument("--seed", type=int, default=0, help="base seed (default 0)")
     p.add_argument("--count", type=int, default=8, help="number of scenes (default 8)")
     p.add_argument("--kind", choices=KINDS, default=None,
                    help="scene kind; default cycles through all kinds")
+    p.add_argument("--version", choices=("v2", "v1"), default="v2",
+                   help="benchmark version: v2 (default; held-out object shapes, varied "
+                        "cameras, realistic regressor) or v1 (the earlier benchmark)")
     p.add_argument("--device", default="cpu", help="torch device for posing bodies")
     return p
 
@@ -43,7 +47,7 @@ def main(argv: list[str] | None = None) -> int:
         library = load_library()
         bar = tqdm(total=args.count, desc="scenes", disable=None)
         folders = generate_suite(args.out, args.seed, args.count, args.kind, model, library,
-                                 progress=lambda _: bar.update(1))
+                                 progress=lambda _: bar.update(1), version=args.version)
         bar.close()
         took = time.perf_counter() - start
     except ReconError as err:

@@ -5,6 +5,10 @@ Folder layout (one scene)::
     <scene>/image.png          the input image (shaded RGB)
     <scene>/gt/                the ground truth in recon-scene/1 (visible masks, meshes)
     <scene>/init/humans.json   the simulated per-person regressor output (recon-humans/1)
+    <scene>/camera.json        the intrinsics, as EXIF would give them (synth-v2 only)
+
+Distractors (synth-v2: objects of categories outside the eight) are in the image but not in
+the ground truth's instances; ``gt/scene.json`` lists them under ``meta["distractors"]``.
 """
 
 from __future__ import annotations
@@ -21,8 +25,16 @@ import torch
 from recon.data import paint
 from recon.data import templates as T
 from recon.data.contact import GT_TOLERANCE, penetration_depth
-from recon.data.synth import ComposedScene, SynthSettings, compose_scene, regressor_outputs
+from recon.data.synth import (
+    SETTINGS,
+    SYNTH_V1,
+    ComposedScene,
+    SynthSettings,
+    compose_scene,
+    regressor_outputs,
+)
 from recon.errors import ReconError
+from recon.inputs.camera_json import write_camera
 from recon.inputs.humans_json import write_humans
 from recon.render import RenderSettings, render_meshes, shade
 from recon.scene import Instance, Scene, mask_bbox
@@ -73,7 +85,8 @@ def _acceptable(r: RenderedScene, settings: SynthSettings) -> str | None:
         if r.visible[k].sum() < settings.min_visible_pixels:
             return f"{a.id} barely visible ({int(r.visible[k].sum())} px)"
         inside = _inside_fraction(a, r.composed.camera)
-        if inside < 0.85:
+        need = settings.min_inside_person if a.kind == "human" else settings.min_inside
+        if inside < need:
             return f"{a.id} leaves the image ({inside:.0%} inside)"
     for i in range(len(actors)):
         for j in range(i + 1, len(actors)):
@@ -82,7 +95,8 @@ def _acceptable(r: RenderedScene, settings: SynthSettings) -> str | None:
                 return f"{actors[i].id} and {actors[j].id} interpenetrate by {depth * 1000:.1f} mm"
     if r.composed.kind == "occluded":
         hidden = [1 - r.visible[k].sum() / max(1, r.amodal[k].sum())
-                  for k, a in enumerate(actors) if a.kind == "object"]
+                  for k, a in enumerate(actors)
+                  if a.kind == "object" and not a.meta.get("distractor")]
         if max(hidden, default=0) <= settings.occluded_min_hidden:
             return f"no object is more than {settings.occluded_min_hidden:.0%} hidden"
     return None
@@ -95,7 +109,7 @@ def _inside_fraction(actor, camera) -> float:
 
 
 def draw_scene(seed: int, kind: str, model, library,
-               settings: SynthSettings = SynthSettings()) -> RenderedScene:
+               settings: SynthSettings = SYNTH_V1) -> RenderedScene:
     """Draw scenes from ``seed`` until one passes every check (deterministic)."""
     rng = np.random.default_rng(seed)
     reasons = []
@@ -114,9 +128,10 @@ def draw_scene(seed: int, kind: str, model, library,
                      f"{settings.max_attempts} draws; last reasons: {reasons[-3:]}")
 
 
-def _object_pose(actor, library) -> dict:
-    """Rotation, translation and scale taking the exemplar's canonical mesh to this one."""
-    canon = np.asarray(library.get(actor.meta["exemplar"]).vertices, np.float64)
+def _object_pose(actor) -> dict:
+    """Rotation, translation and scale taking the object's canonical mesh (its exemplar's
+    frame: upright, centred) to this one."""
+    canon = actor.meta["canonical"]
     target = actor.vertices
     ca, cb = canon.mean(0), target.mean(0)
     a, b = canon - ca, target - cb
@@ -128,15 +143,20 @@ def _object_pose(actor, library) -> dict:
             "scale": scale, "exemplar": actor.meta["exemplar"]}
 
 
-def write_benchmark_scene(rendered: RenderedScene, folder: Path, model, library,
-                          seed: int) -> Path:
-    """Write image.png, gt/ and init/humans.json for one rendered scene."""
+def write_benchmark_scene(rendered: RenderedScene, folder: Path, model, seed: int,
+                          settings: SynthSettings = SYNTH_V1) -> Path:
+    """Write image.png, gt/, init/humans.json (and camera.json in synth-v2) for one rendered
+    scene."""
     composed = rendered.composed
     cam = composed.camera
-    instances = []
+    instances, distractors = [], []
     amodal_boxes, visible_boxes = {}, {}
     for k, a in enumerate(composed.actors):
         meta: dict = {}
+        if a.meta.get("distractor"):
+            distractors.append({"id": a.id, "category": a.category,
+                                "bbox": list(mask_bbox(rendered.visible[k]))})
+            continue
         if a.kind == "human":
             rot = composed.pitch @ np.asarray(a.meta["rotation_level"])
             meta = {"pose": {b: list(v) for b, v in a.meta["pose"].items()},
@@ -144,39 +164,47 @@ def write_benchmark_scene(rendered: RenderedScene, folder: Path, model, library,
                     "translation": (composed.pitch @ np.asarray(a.meta["translation"])).tolist(),
                     "pose_name": a.meta["pose_name"], "slot": a.meta["slot"]}
         else:
-            meta = _object_pose(a, library)
+            meta = _object_pose(a)
         amodal_boxes[a.id] = mask_bbox(rendered.amodal[k])
         visible_boxes[a.id] = mask_bbox(rendered.visible[k])
         instances.append(Instance(a.id, a.kind, a.category, a.vertices.astype(np.float32),
                                   a.faces.astype(np.int64), mask=rendered.visible[k],
                                   bbox=visible_boxes[a.id], score=1.0, meta=meta))
-    gt = Scene(cam, instances, image=rendered.image,
-               meta={"kind": composed.kind, "seed": seed, "templates": composed.templates,
-                     "generator": "recon-synth"})
+    meta = {"kind": composed.kind, "seed": seed, "templates": composed.templates,
+            "generator": "recon-synth"}
+    if settings.v2:
+        meta.update(suite_version="synth-v2", distractors=distractors)
+    gt = Scene(cam, instances, image=rendered.image, meta=meta)
     if folder.exists():
         shutil.rmtree(folder)
     write_scene(gt, folder / "gt")
     shutil.copyfile(folder / "gt" / "image.png", folder / "image.png")
     humans = regressor_outputs(composed, model, np.random.default_rng(seed + 7919),
-                               amodal_boxes, visible_boxes)
+                               amodal_boxes, visible_boxes, settings)
     write_humans(folder / "init" / "humans.json", humans, cam.width, cam.height, model.name)
+    if settings.v2:
+        write_camera(folder / "camera.json", cam, "synthetic")
     return folder
 
 
 def generate_suite(out: Path, seed: int, count: int, kind: str | None, model, library,
-                   progress=None) -> list[Path]:
-    """``count`` scenes; scene k uses seed ``seed * 100003 + k`` and, without a fixed kind,
-    cycles through the kinds."""
+                   progress=None, version: str = "v2") -> list[Path]:
+    """``count`` scenes of synth-``version``; scene k uses seed ``seed * 100003 + k`` and,
+    without a fixed kind, cycles through the kinds."""
     from recon.data.synth import KINDS
 
+    if version not in SETTINGS:
+        raise ReconError(f"unknown benchmark version '{version}'; expected one of "
+                         + ", ".join(SETTINGS))
+    settings = SETTINGS[version]
     out.mkdir(parents=True, exist_ok=True)
     folders = []
     for k in range(count):
         scene_kind = kind or KINDS[k % len(KINDS)]
         scene_seed = seed * 100003 + k
-        rendered = draw_scene(scene_seed, scene_kind, model, library)
-        folder = write_benchmark_scene(rendered, out / f"{k:03d}_{scene_kind}", model, library,
-                                       scene_seed)
+        rendered = draw_scene(scene_seed, scene_kind, model, library, settings)
+        folder = write_benchmark_scene(rendered, out / f"{k:03d}_{scene_kind}", model,
+                                       scene_seed, settings)
         folders.append(folder)
         if progress is not None:
             progress(folder)

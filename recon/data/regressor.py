@@ -1,5 +1,23 @@
 """A simulated per-person regressor: what a network like HMR/BodyMocap would output.
 
+Two calibrations. ``NOISE_V1`` (synth-v1) perturbs only the bones the pose preset sets and
+fits its camera to the person's amodal box. ``NOISE_V2`` (synth-v2) is calibrated to published
+3DPW errors of the regressors that systems like this one start from (millimetres, MPJPE after
+root alignment / PA-MPJPE after Procrustes alignment):
+
+- SPIN (Kolotouros et al., ICCV 2019): 96.9 / 59.2 — the class of FrankMocap's body module,
+  PHOSA's regressor;
+- ROMP, ResNet-50 (Sun et al., ICCV 2021): 91.3 / 54.9;
+- HMR 2.0 (Goel et al., ICCV 2023): 70.0 / 44.5.
+
+The v2 noise (every main bone of the body perturbed, plus the global orientation) is set so
+the simulated errors sit in that band — about 90 mm MPJPE and 55 mm PA-MPJPE on the 17 COCO
+keypoints (``python benchmarks/regressor_noise.py`` measures them). Its camera is fitted to the
+person's *visible* box, as a detector gives it: an occluded or truncated person's box is cut,
+so the fitted scale and depth are wrong by that much too. Body shape: regressors favour the
+average body, so height regresses to the mean (``height_shrink``), other phenotype
+parameters get Gaussian noise.
+
 Error model (documented in the README and tested):
 
 - pose: every posed bone's axis-angle gets Gaussian noise (``pose_noise`` rad per component);
@@ -27,12 +45,28 @@ from recon.inputs.humans_json import HumanInit, WeakPerspective
 from recon.scene import Camera
 
 
+# The bones whose rotation a regressor of the SMPL kind estimates (anny names): legs, spine,
+# arms, neck and head.
+MAIN_BONES = tuple(
+    [f"{b}.{s}" for s in ("L", "R") for b in ("pelvis", "upperleg01", "upperleg02",
+                                               "lowerleg01", "lowerleg02", "foot", "clavicle",
+                                               "shoulder01", "upperarm01", "upperarm02",
+                                               "lowerarm01", "lowerarm02", "wrist")]
+    + [f"spine0{k}" for k in range(1, 6)] + ["neck01", "neck02", "neck03", "head"])
+
+
 @dataclass(frozen=True)
 class RegressorNoise:
-    pose_noise: float = 0.08
+    pose_noise: float = 0.08  # rad per axis-angle component
     shape_noise: float = 0.05
     height_shrink: float = 0.3
-    rotation_noise: float = 0.08
+    rotation_noise: float = 0.08  # rad per axis of the global orientation
+    all_bones: bool = False  # perturb every MAIN_BONES bone, not only the preset's
+
+
+NOISE_V1 = RegressorNoise()
+NOISE_V2 = RegressorNoise(pose_noise=0.07, shape_noise=0.05, height_shrink=0.7,
+                          rotation_noise=0.05, all_bones=True)
 
 
 def _axis_angle(matrix: np.ndarray) -> np.ndarray:
@@ -52,10 +86,13 @@ def simulate_regressor(model, rng: np.random.Generator, human_id: str,
                        rotation: np.ndarray, amodal_box: tuple[float, float, float, float],
                        visible_box: tuple[float, float, float, float], camera: Camera,
                        noise: RegressorNoise = RegressorNoise()) -> HumanInit:
-    """Noisy body parameters and a weak-perspective camera fitted to ``amodal_box``.
+    """Noisy body parameters and a weak-perspective camera fitted to ``amodal_box`` (the box
+    the camera is fitted to: amodal in synth-v1, visible in synth-v2).
 
     rotation: (3, 3) true camera-frame global rotation of the body.
     """
+    if noise.all_bones:
+        pose = {**{b: (0.0, 0.0, 0.0) for b in MAIN_BONES if b not in pose}, **pose}
     pred_pose = {bone: tuple(float(a + rng.normal(0, noise.pose_noise)) for a in aa)
                  for bone, aa in pose.items()}
     pred_phen = {}

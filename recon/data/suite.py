@@ -1,10 +1,15 @@
-"""The built-in default suite ``synth-v1``: generated on first use into the cache.
+"""The built-in suites, generated on first use into the cache.
 
-The suite is 24 scenes (six of each kind: hh, ho, mixed, occluded) from seed 1. It is not
-committed: ``default_suite_root`` generates it once (about a minute) under
-``<cache.dir>/suites/synth-v1`` and reuses it afterwards. A marker written last holds a hash of
-the generator's sources: a half-written suite (an interrupted first run) or one made by other
-sources is generated again.
+- ``synth-v2`` (the default): 48 scenes in two splits of different seeds, each 24 scenes
+  (six per kind: hh, ho, mixed, occluded). ``tune`` (seed 21) is the only split that weights
+  and settings may be tuned on; ``test`` (seed 22) is where every published figure comes from.
+- ``synth-v1``: the earlier benchmark (library exemplars, one camera; ``recon.data.synth``),
+  24 scenes from seed 1, one split (``all``), kept reproducible by name for comparison.
+
+A suite is not committed: :func:`ensure_suite` generates it once under
+``<cache.dir>/suites/<name>/<split>`` and reuses it afterwards. A marker written last holds a
+hash of the generator's sources: a half-written suite (an interrupted first run) or one made
+by other sources is generated again.
 """
 
 from __future__ import annotations
@@ -14,31 +19,75 @@ import hashlib
 import logging
 import os
 import shutil
+from dataclasses import dataclass
 from pathlib import Path
 
-SUITE_NAME = "synth-v1"
-SUITE_SEED = 1
-SUITE_COUNT = 24
+from recon.errors import input_error
+
 _DONE = ".complete"
 
 log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class Split:
+    seed: int
+    count: int
+
+
+@dataclass(frozen=True)
+class SuiteSpec:
+    version: str  # generator version, recon.data.synth.SETTINGS
+    splits: dict[str, Split]
+    flat: bool = False  # one split stored at the suite's root (synth-v1's layout)
+
+
+SUITES = {
+    "synth-v2": SuiteSpec("v2", {"tune": Split(21, 24), "test": Split(22, 24)}),
+    "synth-v1": SuiteSpec("v1", {"all": Split(1, 24)}, flat=True),
+}
+DEFAULT_SUITE = "synth-v2"
+DEFAULT_SPLIT = "test"
 
 
 def default_cache_dir() -> Path:
     return Path(os.environ.get("RECON_CACHE_DIR", Path.home() / ".cache" / "recon"))
 
 
-def suite_root(cache_dir: str | Path | None = None) -> Path:
-    return Path(cache_dir or default_cache_dir()) / "suites" / SUITE_NAME
+def suite_spec(name: str) -> SuiteSpec:
+    if name not in SUITES:
+        raise input_error("config", "data.suite", name, "one of " + ", ".join(SUITES))
+    return SUITES[name]
+
+
+def resolve_split(name: str, split: str | None) -> str:
+    """The split ``split`` of suite ``name``; a one-split suite accepts any value."""
+    spec = suite_spec(name)
+    if len(spec.splits) == 1:
+        return next(iter(spec.splits))
+    split = split or DEFAULT_SPLIT
+    if split not in spec.splits:
+        raise input_error("config", "data.split", split,
+                          f"one of {', '.join(spec.splits)} for suite {name}")
+    return split
+
+
+def suite_root(name: str = DEFAULT_SUITE, split: str | None = None,
+               cache_dir: str | Path | None = None) -> Path:
+    split = resolve_split(name, split)
+    base = Path(cache_dir or default_cache_dir()) / "suites" / name
+    return base if suite_spec(name).flat else base / split
 
 
 def generator_version() -> str:
-    """A hash of the sources that decide the suite's content (generator, exemplars, poses)."""
+    """A hash of the sources that decide a suite's content (generator, objects, poses, the
+    formats it writes)."""
     import recon
 
     base = Path(recon.__file__).parent
     files = sorted([*base.glob("data/*.py"), *base.glob("objects/*.py"),
                     base / "bodies" / "poses.py", base / "categories.py",
+                    base / "inputs" / "humans_json.py", base / "inputs" / "camera_json.py",
                     *base.glob("render/shaded.py")])
     h = hashlib.sha256()
     for f in files:
@@ -52,14 +101,17 @@ def _is_current(root: Path) -> bool:
     return done.is_file() and done.read_text().strip() == generator_version()
 
 
-def ensure_default_suite(cache_dir: str | Path | None = None, device: str = "cpu") -> Path:
-    """The folder of the default suite, generating it first if needed (process-safe). A
-    suite made by other generator sources is made again."""
-    root = suite_root(cache_dir)
+def ensure_suite(name: str = DEFAULT_SUITE, split: str | None = None,
+                 cache_dir: str | Path | None = None, device: str = "cpu") -> Path:
+    """The folder of a built-in suite's split, generating it first if needed
+    (process-safe). A split made by other generator sources is made again."""
+    split = resolve_split(name, split)
+    spec = suite_spec(name)
+    root = suite_root(name, split, cache_dir)
     if _is_current(root):
         return root
     root.parent.mkdir(parents=True, exist_ok=True)
-    with open(root.parent / f".{SUITE_NAME}.lock", "w") as lock:
+    with open(root.parent / f".{name}-{split}.lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
         if not _is_current(root):
             if root.exists():
@@ -68,18 +120,30 @@ def ensure_default_suite(cache_dir: str | Path | None = None, device: str = "cpu
             from recon.data.generate import generate_suite
             from recon.objects import load_library
 
-            log.info("generating the default suite %s into %s (first use only)", SUITE_NAME, root)
-            generate_suite(root, SUITE_SEED, SUITE_COUNT, None,
-                           load_body_model("anny", device=device), load_library())
+            log.info("generating the built-in suite %s, split %s, into %s (first use only)",
+                     name, split, root)
+            part = spec.splits[split]
+            generate_suite(root, part.seed, part.count, None,
+                           load_body_model("anny", device=device), load_library(),
+                           version=spec.version)
             (root / _DONE).write_text(generator_version() + "\n")
     return root
 
 
 def default_suite_root(cfg=None) -> Path:
-    """Entry point for the harness: the cache dir from the job config when it has one."""
-    cache_dir = None
+    """Entry point for the harness: the suite, split and cache dir from the job config."""
+    name, split, cache_dir = DEFAULT_SUITE, None, None
     if cfg is not None:
-        cache = cfg.get("cache") if hasattr(cfg, "get") else None
+        data = cfg.get("data")
+        if data is not None:
+            name = data.get("suite") or DEFAULT_SUITE
+            split = data.get("split")
+        cache = cfg.get("cache")
         if cache is not None and cache.get("dir"):
             cache_dir = cache.get("dir")
-    return ensure_default_suite(cache_dir)
+    return ensure_suite(name, split, cache_dir)
+
+
+def ensure_default_suite(cache_dir: str | Path | None = None, device: str = "cpu") -> Path:
+    """The default suite's split that figures come from (synth-v2, test)."""
+    return ensure_suite(DEFAULT_SUITE, DEFAULT_SPLIT, cache_dir, device)

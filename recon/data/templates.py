@@ -7,11 +7,13 @@ contacts so the group has no interpenetration deeper than ``GT_TOLERANCE``; it r
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from recon.bodies.poses import pose_preset
+from recon.data import object_poses as P
 from recon.data.actors import Actor, PersonSpec, place_object, pose_person
 from recon.data.contact import (
     GT_TOLERANCE,
@@ -37,6 +39,14 @@ class Context:
     ground: float  # level-frame y of the ground plane
     next_slot: int = 0
     next_object: int = 0
+    # synth-v2: objects from held-out families (category, rng) -> exemplar, poses off the
+    # hypothesis grid (recon.data.object_poses); None / False: synth-v1
+    draw_object: Callable | None = None
+    v2: bool = False
+
+    def free_yaw(self, v1_yaw: float) -> float:
+        """An object's yaw: ``v1_yaw`` (already drawn) in synth-v1, any yaw in synth-v2."""
+        return float(self.rng.uniform(-np.pi, np.pi)) if self.v2 else v1_yaw
 
     def person(self, pose_name: str, yaw: float) -> Actor:
         slot = self.next_slot
@@ -47,11 +57,16 @@ class Context:
         return pose_person(self.model, PersonSpec(slot, pose_name, pose, phen, yaw), f"h{slot}")
 
     def object(self, category: str, yaw: float, rotation: np.ndarray | None = None) -> Actor:
-        exemplars = self.library.exemplars(category)
-        exemplar = exemplars[int(self.rng.integers(len(exemplars)))]
+        if self.draw_object is not None:
+            exemplar = self.draw_object(category, self.rng)
+        else:
+            exemplars = self.library.exemplars(category)
+            exemplar = exemplars[int(self.rng.integers(len(exemplars)))]
         k = self.next_object
         self.next_object += 1
-        return place_object(exemplar, f"o{k}", yaw, rotation=rotation)
+        actor = place_object(exemplar, f"o{k}", yaw, rotation=rotation)
+        actor.meta["canonical"] = np.asarray(exemplar.vertices, np.float64)
+        return actor
 
 
 def stand(actor: Actor, ctx: Context, x: float, z: float) -> Actor:
@@ -135,7 +150,7 @@ def _seat_person(ctx: Context, person: Actor, seat: Actor, part: str) -> None:
 
 
 def sit_on_bench(ctx: Context, x: float, z: float) -> list[Actor]:
-    yaw = ctx.rng.uniform(-0.5, 0.5)
+    yaw = ctx.free_yaw(ctx.rng.uniform(-0.5, 0.5))
     bench = stand(ctx.object("bench", yaw), ctx, x, z)
     person = ctx.person("sitting", yaw)
     _seat_person(ctx, person, bench, "seat")
@@ -143,18 +158,22 @@ def sit_on_bench(ctx: Context, x: float, z: float) -> list[Actor]:
 
 
 def ride(ctx: Context, x: float, z: float, category: str) -> list[Actor]:
-    vehicle = stand(ctx.object(category, ctx.rng.choice([0.0, np.pi]) + ctx.rng.uniform(-0.5, 0.5)),
-                    ctx, x, z)
+    yaw = ctx.free_yaw(ctx.rng.choice([0.0, np.pi]) + ctx.rng.uniform(-0.5, 0.5))
+    vehicle = stand(ctx.object(category, yaw), ctx, x, z)
     forward = vehicle.part_points("handlebar").mean(0) - vehicle.part_points("seat").mean(0)
     forward[1] = 0.0
     person = ctx.person("riding", _yaw_facing(forward / np.linalg.norm(forward)))
     _seat_person(ctx, person, vehicle, "seat")
+    if ctx.v2:  # rider and vehicle lean together
+        P.lean_group([vehicle, person], vehicle, P.vehicle_lean(ctx.rng))
     return [vehicle, person]
 
 
 def beside_vehicle(ctx: Context, x: float, z: float, category: str) -> list[Actor]:
-    yaw = ctx.rng.choice([0.0, np.pi]) + ctx.rng.uniform(-0.4, 0.4)
+    yaw = ctx.free_yaw(ctx.rng.choice([0.0, np.pi]) + ctx.rng.uniform(-0.4, 0.4))
     vehicle = stand(ctx.object(category, yaw), ctx, x, z)
+    if ctx.v2:  # parked on its stand
+        P.lean_group([vehicle], vehicle, P.vehicle_lean(ctx.rng))
     grip = vehicle.part_points("handlebar").mean(0)
     side = rotation_y(yaw) @ np.array([0.0, 0.0, -1.0])  # towards the camera side of the vehicle
     person = stand(ctx.person("holding", ctx.rng.uniform(-0.4, 0.4)), ctx,
@@ -164,7 +183,11 @@ def beside_vehicle(ctx: Context, x: float, z: float, category: str) -> list[Acto
 
 
 def skate(ctx: Context, x: float, z: float) -> list[Actor]:
-    board = stand(ctx.object("skateboard", ctx.rng.uniform(-0.6, 0.6)), ctx, x, z)
+    if ctx.v2:
+        mode = str(ctx.rng.choice(["flat", "side", "flipped"]))
+        if mode != "flat":
+            return _board_beside(ctx, x, z, mode)
+    board = stand(ctx.object("skateboard", ctx.free_yaw(ctx.rng.uniform(-0.6, 0.6))), ctx, x, z)
     person = ctx.person("standing", ctx.rng.uniform(-0.5, 0.5))
     deck = board.part_points("deck")
     sole = np.array([person.vertices[:, 0].mean(), person.vertices[:, 1].max(),
@@ -175,14 +198,48 @@ def skate(ctx: Context, x: float, z: float) -> list[Actor]:
     return [board, person]
 
 
+def _board_beside(ctx: Context, x: float, z: float, mode: str) -> list[Actor]:
+    """A person standing beside a skateboard lying on a rail or wheels-up (synth-v2)."""
+    yaw = ctx.rng.uniform(-0.5, 0.5)
+    person = stand(ctx.person("standing", yaw), ctx, x, z)
+    board_yaw = float(ctx.rng.uniform(-np.pi, np.pi))
+    rotation = P.board_on_ground(board_yaw, mode)
+    board = stand(ctx.object("skateboard", board_yaw, rotation=rotation), ctx, x, z)
+    side = rotation_y(yaw) @ np.array([ctx.rng.choice([-1.0, 1.0]), 0.0, -0.3])
+    resolve(board, [person], side, max_distance=0.8)
+    return [person, board]
+
+
 def carry_board(ctx: Context, x: float, z: float) -> list[Actor]:
     yaw = ctx.rng.uniform(-0.5, 0.5)
     person = stand(ctx.person("standing", yaw), ctx, x, z)
+    mode = str(ctx.rng.choice(["upright", "under_arm", "on_head"])) if ctx.v2 else "upright"
+    if mode != "upright":
+        return _carry_board_flat(ctx, person, yaw, mode, x, z)
     upright = rotation_y(yaw) @ np.array([[0.0, -1, 0], [1, 0, 0], [0, 0, 1]])  # long axis up
     board = stand(ctx.object("surfboard", 0.0, rotation=upright), ctx, x, z)
     side = rotation_y(yaw) @ np.array([-1.0, 0.0, 0.0])  # the person's right
     hand = person.part_points("right_hand").mean(0)
     board.translate(np.array([hand[0] - board.centroid[0], 0.0, hand[2] - board.centroid[2]]))
+    resolve(board, [person], side, max_distance=0.6)
+    return [person, board]
+
+
+def _carry_board_flat(ctx: Context, person: Actor, yaw: float, mode: str, x: float,
+                      z: float) -> list[Actor]:
+    """A surfboard under the person's right arm or on their head (synth-v2)."""
+    board = stand(ctx.object("surfboard", 0.0, rotation=P.surfboard_carry(yaw, mode)), ctx, x, z)
+    if mode == "on_head":
+        top = person.vertices[:, 1].min()
+        head = person.vertices[np.argmin(person.vertices[:, 1])]
+        bottom = board.vertices[:, 1].max()
+        board.translate(np.array([head[0] - board.centroid[0], top - 0.005 - bottom,
+                                  head[2] - board.centroid[2]]))
+        resolve(board, [person], [0.0, -1.0, 0.0], max_distance=0.3)
+        return [person, board]
+    hand = person.part_points("right_hand").mean(0)
+    side = rotation_y(yaw) @ np.array([-1.0, 0.0, 0.0])  # the person's right
+    board.translate(np.array([hand[0], hand[1] - 0.25, hand[2]]) - board.centroid)
     resolve(board, [person], side, max_distance=0.6)
     return [person, board]
 
@@ -206,8 +263,11 @@ def swing(ctx: Context, x: float, z: float, category: str) -> list[Actor]:
     far = tool.vertices[np.argmax(np.linalg.norm(tool.vertices - handle, axis=1))]
     kp = person.meta["keypoints"]
     forearm = kp[10] - kp[8]  # right elbow -> right wrist
-    rot = rotation_between(far - handle, forearm + np.array([0.0, -0.5, 0.0]) *
-                           np.linalg.norm(forearm))
+    if ctx.v2:
+        rot = P.tool_rotation(ctx.rng, far - handle, P.swing_direction(ctx.rng, forearm))
+    else:
+        rot = rotation_between(far - handle, forearm + np.array([0.0, -0.5, 0.0]) *
+                               np.linalg.norm(forearm))
     turned = (tool.vertices - handle) @ rot.T
     tool.set_vertices(turned, turned.copy())
     palm = person.part_points("right_palm").mean(0)
@@ -225,7 +285,7 @@ def occluded_object(ctx: Context, x: float, z: float) -> list[Actor]:
     category = str(ctx.rng.choice(["bench", "bicycle", "motorcycle"]))
     end_on = bool(ctx.rng.random() < 0.5)
     yaw = (np.pi / 2 if end_on else 0.0) + ctx.rng.choice([0.0, np.pi])
-    yaw += ctx.rng.uniform(-0.25, 0.25)
+    yaw = ctx.free_yaw(yaw + ctx.rng.uniform(-0.25, 0.25))
     obj = stand(ctx.object(category, yaw), ctx, x, z)
     front = z - ctx.rng.uniform(0.6, 1.0)
     people: list[Actor] = []
