@@ -44,7 +44,6 @@ from recon.bodies import BodyParams
 from recon.inputs.humans_json import HumanInit, WeakPerspective
 from recon.scene import Camera
 
-
 # The bones whose rotation a regressor of the SMPL kind estimates (anny names): legs, spine,
 # arms, neck and head.
 MAIN_BONES = tuple(
