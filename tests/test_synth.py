@@ -1,4 +1,5 @@
-"""The synthetic benchmark: determinism, format, masks, clean ground truth, the error model."""
+"""The synthetic benchmark synth-v1: determinism, format, masks, clean ground truth, the error
+model, and its reproducibility by name (synth-v2's own checks: tests/test_synth_v2.py)."""
 
 from __future__ import annotations
 
@@ -27,7 +28,7 @@ def model(body_model):
 def suite(tmp_path_factory, model):
     out = tmp_path_factory.mktemp("suite")
     return generate_suite(out, seed=5, count=len(KINDS), kind=None, model=model,
-                          library=load_library())
+                          library=load_library(), version="v1")
 
 
 def _files(folder: Path) -> list[Path]:
@@ -36,7 +37,7 @@ def _files(folder: Path) -> list[Path]:
 
 def test_same_seed_gives_identical_bytes(tmp_path, model, suite):
     again = generate_suite(tmp_path, seed=5, count=1, kind=None, model=model,
-                           library=load_library())[0]
+                           library=load_library(), version="v1")[0]
     first = suite[0]
     assert _files(first) == _files(again)
     for rel in _files(first):
@@ -56,6 +57,26 @@ def test_every_scene_validates_and_covers_its_kind(suite):
         if gt.meta["kind"] != "hh":
             assert gt.objects(), folder
     assert kinds == set(KINDS)
+
+
+# Content hashes of synth-v1's first two scenes (seed 1), recorded when synth-v2 was added:
+# synth-v1 stays reproducible by name.
+V1_SCENE_HASHES = {"000_hh": "3627c08aa8ad60e6", "001_ho": "17f8e1f905cbf301"}
+
+
+def _content_hash(folder: Path) -> str:
+    import hashlib
+
+    h = hashlib.sha256()
+    for rel in _files(folder):
+        h.update((folder / rel).read_bytes())
+    return h.hexdigest()[:16]
+
+
+def test_synth_v1_is_unchanged(tmp_path, model):
+    folders = generate_suite(tmp_path, seed=1, count=2, kind=None, model=model,
+                             library=load_library(), version="v1")
+    assert {f.name: _content_hash(f) for f in folders} == V1_SCENE_HASHES
 
 
 def test_visible_masks_equal_the_renderers_visibility(suite):

@@ -190,14 +190,26 @@ def write_benchmark_scene(rendered: RenderedScene, folder: Path, model, seed: in
 def generate_suite(out: Path, seed: int, count: int, kind: str | None, model, library,
                    progress=None, version: str = "v2") -> list[Path]:
     """``count`` scenes of synth-``version``; scene k uses seed ``seed * 100003 + k`` and,
-    without a fixed kind, cycles through the kinds."""
-    from recon.data.synth import KINDS
+    without a fixed kind, cycles through the kinds. Generated with one torch thread, so the
+    bytes do not depend on the caller's thread count."""
 
     if version not in SETTINGS:
         raise ReconError(f"unknown benchmark version '{version}'; expected one of "
                          + ", ".join(SETTINGS))
     settings = SETTINGS[version]
     out.mkdir(parents=True, exist_ok=True)
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)  # float reductions differ by thread count: bytes must not
+    try:
+        return _generate(out, seed, count, kind, model, library, progress, settings)
+    finally:
+        torch.set_num_threads(threads)
+
+
+def _generate(out: Path, seed: int, count: int, kind: str | None, model, library, progress,
+              settings: SynthSettings) -> list[Path]:
+    from recon.data.synth import KINDS
+
     folders = []
     for k in range(count):
         scene_kind = kind or KINDS[k % len(KINDS)]

@@ -10,7 +10,8 @@ template in ``recon.data.templates`` when the context is v2):
 - skateboards ridden flat, or lying beside the person on a rail or flipped wheels-up;
 - surfboards carried upright beside the body, under the arm (horizontal, on a rail) or on the
   head (flat);
-- bats and rackets at any swing angle: turned about the forearm and about their own long axis.
+- bats and rackets at any swing angle: 30-120 degrees from the forearm at any angle about
+  it, and turned about their own long axis.
 
 Rotations act in the level frame (x right, y down, z forward; see ``recon.data.actors``).
 """
@@ -84,16 +85,14 @@ def surfboard_carry(yaw: float, mode: str) -> np.ndarray:
 
 
 def swing_direction(rng: np.random.Generator, forearm: np.ndarray) -> np.ndarray:
-    """A tool direction at any swing angle: the synth-v1 direction (the forearm bent up)
-    turned about the forearm by a uniform angle and tilted out of that cone by up to 40
-    degrees."""
-    forearm = np.asarray(forearm, float)
-    base = forearm + np.array([0.0, -0.5, 0.0]) * np.linalg.norm(forearm)
-    spun = rotation_about(forearm, rng.uniform(-np.pi, np.pi)) @ base
-    side = np.cross(forearm, spun)
-    if np.linalg.norm(side) < 1e-9:
-        return spun
-    return rotation_about(side, np.deg2rad(rng.uniform(-40.0, 40.0))) @ spun
+    """A tool direction at any swing angle: 30-120 degrees from the forearm (the wrist's
+    range when gripping a handle), at any angle about it."""
+    f = np.asarray(forearm, float) / np.linalg.norm(forearm)
+    helper = np.array([0.0, -1.0, 0.0]) if abs(f[1]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    perp = np.cross(f, np.cross(helper, f))
+    perp = rotation_about(f, rng.uniform(-np.pi, np.pi)) @ (perp / np.linalg.norm(perp))
+    angle = np.deg2rad(rng.uniform(30.0, 120.0))
+    return np.cos(angle) * f + np.sin(angle) * perp
 
 
 def tool_rotation(rng: np.random.Generator, direction_now: np.ndarray,

@@ -1,0 +1,189 @@
+"""synth-v2: determinism, cameras, the visible-box regressor, truncation, distractors, off-grid
+poses, splits, held-out shapes."""
+
+from __future__ import annotations
+
+import filecmp
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from recon.data.generate import draw_scene, generate_suite, write_benchmark_scene
+from recon.data.synth import KINDS, SYNTH_V2
+from recon.inputs.camera_json import read_camera
+from recon.inputs.humans_json import read_humans
+from recon.objects import load_library
+from recon.scene import mask_bbox
+from recon.scene_io import read_scene
+
+FOCAL_RANGE = (0.5 * 640 / np.tan(np.deg2rad(37.5)), 0.5 * 640 / np.tan(np.deg2rad(22.5)))
+
+
+@pytest.fixture(scope="module")
+def suite(tmp_path_factory, body_model):
+    out = tmp_path_factory.mktemp("v2")
+    return generate_suite(out, seed=22, count=len(KINDS), kind=None, model=body_model,
+                          library=load_library(), version="v2")
+
+
+def _files(folder: Path) -> list[Path]:
+    return sorted(p.relative_to(folder) for p in folder.rglob("*") if p.is_file())
+
+
+def test_same_seed_gives_identical_bytes(tmp_path, body_model, suite):
+    again = generate_suite(tmp_path, seed=22, count=1, kind=None, model=body_model,
+                           library=load_library(), version="v2")[0]
+    assert _files(suite[0]) == _files(again)
+    for rel in _files(suite[0]):
+        assert filecmp.cmp(suite[0] / rel, again / rel, shallow=False), rel
+
+
+def test_scenes_carry_their_camera_and_people(suite):
+    focals = []
+    for folder in suite:
+        gt = read_scene(folder / "gt")
+        camera, source = read_camera(folder / "camera.json")
+        assert source == "synthetic" and camera == gt.camera
+        assert FOCAL_RANGE[0] - 1e-6 <= camera.f <= FOCAL_RANGE[1] + 1e-6
+        focals.append(camera.f)
+        humans, _ = read_humans(folder / "init" / "humans.json")
+        assert {h.id for h in humans} == {i.id for i in gt.humans()}
+        assert 1 <= len(humans) <= 6
+        assert gt.meta["suite_version"] == "synth-v2"
+    assert np.ptp(focals) > 20  # the cameras differ
+
+
+def test_ground_truth_has_no_interpenetration(suite):
+    from eval import metrics
+
+    for folder in suite:
+        scores = metrics.score_scene(read_scene(folder / "gt"), col_tol=0.005)
+        assert not scores["n_colliding_H"] and not scores["n_colliding_HO"], folder.name
+
+
+def test_regressor_camera_is_fitted_to_the_visible_box(suite, body_model):
+    from recon.bodies import BodyParams
+
+    model = body_model
+    for folder in suite:
+        gt = read_scene(folder / "gt")
+        humans, _ = read_humans(folder / "init" / "humans.json")
+        for h in humans:
+            inst = next(i for i in gt.instances if i.id == h.id)
+            box = mask_bbox(inst.mask)
+            assert np.allclose(h.bbox, box)
+            phen = torch.tensor([[h.phenotype.get(n, 0.5) for n in model.phenotype_names]])
+            pose = model.pose_from_dict({k: torch.tensor(v) for k, v in h.pose.items()})
+            with torch.no_grad():
+                body = model.articulate(BodyParams(pose=pose, phenotype=phen), proxy=False)
+            import roma
+
+            rot = roma.rotvec_to_rotmat(torch.tensor(h.rotation, dtype=torch.float64)).numpy()
+            verts = body.vertices[0].numpy().astype(np.float64) @ rot.T
+            height = h.camera.sigma * np.ptp(verts[:, 1])
+            assert abs(height - (box[3] - box[1])) < 1e-3, (folder.name, h.id)
+
+
+def test_people_cut_by_the_border_keep_the_cut_box(tmp_path, body_model):
+    settings = replace(SYNTH_V2, bystander=1.0, distractor=0.0)
+    rendered = draw_scene(3, "hh", body_model, load_library(), settings)
+    width = rendered.composed.camera.width
+    cut = [k for k, a in enumerate(rendered.composed.actors) if a.kind == "human"
+           and rendered.amodal[k].sum() > 0
+           and (rendered.visible[k][:, 0].any() or rendered.visible[k][:, -1].any())]
+    assert cut, "no person touches the left or right border"
+    folder = write_benchmark_scene(rendered, tmp_path / "s", body_model, 3, settings)
+    humans, _ = read_humans(folder / "init" / "humans.json")
+    for k in cut:
+        h = next(h for h in humans if h.id == rendered.composed.actors[k].id)
+        assert h.bbox[0] == 0 or h.bbox[2] >= width - 1  # the box ends at the border
+
+
+def test_distractors_are_drawn_but_ignored(tmp_path, body_model):
+    from recon.categories import OBJECT_CATEGORIES
+    from recon.config import compose_config
+    from recon.pipeline import load_scene_input
+    from recon.pipeline_parts import detect
+
+    settings = replace(SYNTH_V2, distractor=1.0, bystander=0.0)
+    rendered = draw_scene(4, "ho", body_model, load_library(), settings)
+    folder = write_benchmark_scene(rendered, tmp_path / "s", body_model, 4, settings)
+    gt = read_scene(folder / "gt")
+    distractors = gt.meta["distractors"]
+    assert distractors and all(d["category"] not in OBJECT_CATEGORIES for d in distractors)
+    assert not any(i.id.startswith("d") for i in gt.instances)
+    k = next(k for k, a in enumerate(rendered.composed.actors) if a.meta.get("distractor"))
+    mask = rendered.visible[k]
+    assert mask.sum() > 0
+    detections = detect(load_scene_input(folder), compose_config(["tracker=none"]))
+    for d in detections:
+        overlap = (d.mask & mask).sum() / max(1, d.mask.sum())
+        assert overlap < 0.5, (d.category, overlap)
+
+
+def test_poses_leave_the_hypothesis_grid():
+    from recon.data import object_poses as P
+
+    up = np.array([0.0, -1.0, 0.0])
+    assert np.allclose(P.board_on_ground(0.3, "flipped") @ up, -up, atol=1e-9)
+    assert abs((P.board_on_ground(0.3, "side") @ up)[1]) < 1e-9
+    long_axis = np.array([1.0, 0.0, 0.0])
+    assert abs((P.surfboard_carry(0.2, "on_head") @ long_axis)[1]) < 1e-9
+    assert abs(abs((P.surfboard_carry(0.2, "upright") @ long_axis)[1]) - 1) < 1e-9
+    rng = np.random.default_rng(0)
+    forearm = np.array([0.0, 0.2, -0.2])
+    dirs = np.array([P.swing_direction(rng, forearm) for _ in range(200)])
+    dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
+    assert np.degrees(np.arccos(np.clip(dirs @ dirs[0], -1, 1))).max() > 120
+
+
+def test_lean_turns_about_the_ground_contact():
+    import trimesh
+
+    from recon.data import object_poses as P
+    from recon.data.actors import Actor
+
+    box = trimesh.creation.box((1.6, 1.0, 0.1))
+    box.apply_translation([0.0, -0.5, 3.0])  # resting on the ground y = 0, long axis x
+    actor = Actor("o0", "object", "bicycle", np.asarray(box.vertices), np.asarray(box.faces),
+                  box.copy(), meta={"rotation_level": np.eye(3).tolist(),
+                                    "translation": [0.0, 0.0, 0.0]})
+    P.lean_group([actor], actor, np.deg2rad(12.0))
+    assert abs(actor.vertices[:, 1].max() - 0.05 * np.sin(np.deg2rad(12.0))) < 1e-6
+    rot = np.asarray(actor.meta["rotation_level"])
+    assert abs(np.degrees(np.arccos((np.trace(rot) - 1) / 2)) - 12.0) < 1e-6
+
+
+def test_splits_are_distinct_and_named():
+    from recon.data.suite import SUITES, resolve_split, suite_root
+    from recon.errors import ReconError
+
+    v2 = SUITES["synth-v2"]
+    assert set(v2.splits) == {"tune", "test"}
+    assert v2.splits["tune"].seed != v2.splits["test"].seed
+    assert sum(s.count for s in v2.splits.values()) == 48
+    assert suite_root("synth-v2", "tune", "/c") != suite_root("synth-v2", "test", "/c")
+    assert suite_root("synth-v1", "test", "/c") == Path("/c/suites/synth-v1")
+    with pytest.raises(ReconError, match="data.split"):
+        resolve_split("synth-v2", "train")
+    with pytest.raises(ReconError, match="data.suite"):
+        resolve_split("synth-v9", "test")
+
+
+def test_objects_are_not_library_exemplars(suite):
+    from recon.data.object_families import exemplar_distance
+
+    library = load_library()
+    checked = 0
+    for folder in suite:
+        gt = json.loads((folder / "gt" / "scene.json").read_text())
+        for inst in read_scene(folder / "gt").objects():
+            assert inst.meta["exemplar"] not in library.names, (folder.name, inst.id)
+            assert exemplar_distance(inst.vertices, inst.faces, inst.category, library) >= 0.03
+            checked += 1
+        del gt
+    assert checked
