@@ -1,8 +1,9 @@
-"""Generate the default suite and measure what its initialisation gets wrong.
+"""Generate a built-in suite and measure what its initialisation gets wrong.
 
-    python benchmarks/synth_suite.py [--out DIR] [--count 24] [--seed 1]
+    python benchmarks/synth_suite.py [--suite synth-v2|synth-v1] [--out DIR]
 
-Prints the generation time and peak memory, then, at initialisation — every person placed
+Generates every split of the suite (synth-v2: tune and test, 48 scenes), prints the
+generation time and peak memory, then, at initialisation — every person placed
 from the simulated regressor output (depth f / sigma), objects at their true pose — the
 share of candidate human-human and human-object pairs that interpenetrate (deeper than
 1 cm) and the share of contested pixels in the wrong depth order. These are the errors the
@@ -22,7 +23,7 @@ import torch
 from eval import metrics
 from recon.bodies import load_body_model
 from recon.data.generate import generate_suite
-from recon.data.suite import SUITE_COUNT, SUITE_SEED
+from recon.data.suite import DEFAULT_SUITE, SUITES
 from recon.objects import load_library
 from recon.pipeline import load_scene_input
 from recon.pipeline_parts import build_people, detect
@@ -47,19 +48,24 @@ def initial_scene(folder: Path, model) -> Scene:
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--suite", choices=tuple(SUITES), default=DEFAULT_SUITE)
     p.add_argument("--out", type=Path, default=None)
-    p.add_argument("--count", type=int, default=SUITE_COUNT)
-    p.add_argument("--seed", type=int, default=SUITE_SEED)
     args = p.parse_args()
     torch.set_num_threads(1)
     out = args.out or Path(tempfile.mkdtemp(prefix="synth-suite-"))
+    spec = SUITES[args.suite]
     model = load_body_model("anny")
     library = load_library()
     start = time.perf_counter()
-    folders = generate_suite(out, args.seed, args.count, None, model, library)
+    folders = []
+    for name, split in spec.splits.items():
+        folders += generate_suite(out / name, split.seed, split.count, None, model, library,
+                                  version=spec.version)
     took = time.perf_counter() - start
-    print(f"generated {len(folders)} scenes into {out} in {took:.1f} s "
-          f"({took / len(folders):.2f} s per scene, 1 torch thread)")
+    print(f"generated {len(folders)} scenes of {args.suite} ({', '.join(spec.splits)}) into "
+          f"{out} in {took:.1f} s ({took / len(folders):.2f} s per scene, 1 torch thread)")
+    print(f"peak RSS after generation "
+          f"{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")
     rows = [metrics.score_scene(initial_scene(f, model), gt=load_scene_input(f).gt)
             for f in folders]
     for family in ("H", "HO"):
@@ -70,12 +76,14 @@ def main() -> None:
         print(f"{family:2s}: {pairs} candidate pairs, {hits} interpenetrate "
               f"({100 * hits / max(1, pairs):.1f} %); E_{family}-col {_f(col)} %, "
               f"E_{family}-depth {_f(depth)} % (mean over images)")
-    print(f"PCDR at initialisation {_f(metrics.average_over_images(rows)['PCDR'])} %")
+    avg = metrics.average_over_images(rows)
+    print(f"at initialisation: PCDR {_f(avg['PCDR'])} %, people's centroid error "
+          f"{_f(avg.get('transl_err_H'), 2)} m")
     print(f"peak RSS {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")
 
 
-def _f(v) -> str:
-    return "n/a" if v is None else f"{v:.1f}"
+def _f(v, digits: int = 1) -> str:
+    return "n/a" if v is None else f"{v:.{digits}f}"
 
 
 if __name__ == "__main__":

@@ -155,3 +155,18 @@ def test_symmetric_rotation_error_forgives_only_the_shapes_own_half_turns():
     assert m["rot_err_sym_deg"] == pytest.approx(25.0, abs=1e-3)
     # a plain box is its own image under all three half-turns
     assert len(self_symmetries(box_instance("b", "object", [0, 0, 3]).vertices)) == 4
+
+
+def test_surface_error_of_concentric_spheres():
+    import trimesh
+
+    from eval.metrics.ground_truth import surface_error
+    from recon.scene import Instance
+
+    def sphere(radius):
+        m = trimesh.creation.icosphere(subdivisions=4, radius=radius)
+        return Instance("o0", "object", "bat", np.asarray(m.vertices, np.float32),
+                        np.asarray(m.faces))
+
+    assert surface_error(sphere(1.0), sphere(1.0)) < 1e-6
+    assert abs(surface_error(sphere(1.0), sphere(1.1)) - 0.1) < 3e-3

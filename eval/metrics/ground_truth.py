@@ -11,6 +11,12 @@ that best aligns the centred predicted vertices to the centred ground-truth vert
 vertices taken as corresponding); otherwise the angle between ``meta["rotation"]`` (a 3x3
 list, object to camera) of both instances when both carry one; otherwise not available.
 
+Object surface error (``surf_err_O_m``): the predicted and ground-truth objects are in general
+different meshes (synth-v2's objects are held-out shapes, the method fits library exemplars),
+so vertices do not correspond; the error is the mean distance from points sampled on each
+surface to the other surface, averaged over both directions (a symmetric Chamfer distance in
+metres, camera frame). ``v2v_err_H_m`` is the per-vertex error of the people alone.
+
 Symmetry-aware rotation error (``rot_err_sym_deg``): many objects look the same after a
 half-turn (a racket or a bat about its long axis, a skateboard about its vertical axis), so
 an image cannot tell such poses apart and ``rot_err_deg`` reads ~180 deg for them. The
@@ -151,6 +157,24 @@ def _meta_rotation(inst: Instance) -> np.ndarray:
     return r
 
 
+SURFACE_SAMPLES = 1000
+
+
+def surface_error(a: Instance, b: Instance, samples: int = SURFACE_SAMPLES) -> float:
+    """Symmetric mean point-to-surface distance (m) between the meshes of ``a`` and ``b``;
+    the surface samples are seeded, so the value is deterministic."""
+    import trimesh
+
+    meshes = [trimesh.Trimesh(np.asarray(i.vertices, np.float64), np.asarray(i.faces),
+                              process=False) for i in (a, b)]
+    total = 0.0
+    for k, (src, dst) in enumerate(((meshes[0], meshes[1]), (meshes[1], meshes[0]))):
+        points, _ = trimesh.sample.sample_surface(src, samples, seed=k)
+        _, dist, _ = trimesh.proximity.closest_point(dst, points)
+        total += float(np.mean(dist))
+    return total / 2
+
+
 def _mean(values: list[float]) -> float | None:
     return float(np.mean(values)) if values else None
 
@@ -178,13 +202,16 @@ def ground_truth_metrics(scene: Scene, gt: Scene, same_layer_m: float = SAME_LAY
                     == depth_relation(cen_gt[i][2], cen_gt[j][2], same_layer_m))
             correct[family].append(100.0 * same)
     trans = {"human": [], "object": []}
-    v2v, rot, rot_sym = [], [], []
+    v2v, v2v_h, rot, rot_sym, surf = [], [], [], [], []
     for m, cp, cg in zip(matches, cen_pred, cen_gt, strict=True):
         trans[m.pred.kind].append(float(np.linalg.norm(cp - cg)))
         if len(m.pred.vertices) == len(m.gt.vertices):
             diff = np.asarray(m.pred.vertices, np.float64) - np.asarray(m.gt.vertices, np.float64)
             v2v.append(float(np.linalg.norm(diff, axis=1).mean()))
+            if m.pred.kind == "human":
+                v2v_h.append(v2v[-1])
         if m.pred.kind == "object":
+            surf.append(surface_error(m.pred, m.gt))
             err = object_rotation_error(m.pred, m.gt)
             if err is not None:
                 rot.append(err)
@@ -199,5 +226,7 @@ def ground_truth_metrics(scene: Scene, gt: Scene, same_layer_m: float = SAME_LAY
         "rot_err_deg": _mean(rot),
         "rot_err_sym_deg": _mean(rot_sym),
         "v2v_err_m": _mean(v2v),
+        "v2v_err_H_m": _mean(v2v_h),
+        "surf_err_O_m": _mean(surf),
         "n_matched": len(matches),
     }

@@ -14,7 +14,8 @@ DEGREE_METRICS: tuple[str, ...] = ("H-pen_cm", "H-vol_cm3", "HO-pen_cm", "HO-vol
 RELATIVE_METRICS: tuple[str, ...] = E_METRICS + DEGREE_METRICS
 GROUND_TRUTH_METRICS: tuple[str, ...] = ("PCDR", "PCDR_H", "PCDR_HO", "trans_err_m",
                                          "trans_err_H_m", "trans_err_O_m", "rot_err_deg",
-                                         "rot_err_sym_deg", "v2v_err_m", "n_matched")
+                                         "rot_err_sym_deg", "v2v_err_m", "v2v_err_H_m",
+                                         "surf_err_O_m", "n_matched")
 
 _BASE_DESCRIPTIONS: dict[str, str] = {
     "E_H-col": "% of candidate human-human pairs whose meshes interpenetrate (a vertex deeper "
@@ -50,6 +51,9 @@ _BASE_DESCRIPTIONS: dict[str, str] = {
                        "self-symmetries (a racket turned about its long axis counts as right)",
     "v2v_err_m": "mean per-vertex distance (m) to the ground truth, camera frame, instances "
                  "with equal vertex counts",
+    "v2v_err_H_m": "mean per-vertex distance (m) of the people to the ground truth",
+    "surf_err_O_m": "mean symmetric point-to-surface distance (m) of the objects to the "
+                    "ground-truth surfaces (meshes differ, so vertices do not correspond)",
     "n_matched": "instances matched to the ground truth (by id, else by mask IoU)",
 }
 
