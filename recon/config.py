@@ -26,7 +26,7 @@ METHODS = ("ours", "phosa", "independent")
 ABLATIONS = ("full", "no_collision", "no_depth", "no_interaction", "no_occ_sil")
 DETECTORS = ("colour_key", "coco")
 BODY_MODELS = ("anny", "smplx")
-INPAINTERS = ("telea", "ns", "biharmonic")
+INPAINTERS = ("telea", "ns", "biharmonic", "exemplar")
 DEVICES = ("cpu", "cuda", "auto")
 TRACKERS = ("rerun", "none")
 HUMAN_DOF = ("rotation", "translation", "scale")
@@ -146,7 +146,7 @@ class AblationConfig:
 class OcclusionConfig:
     iou_threshold: float = 0.3  # tau: box IoU above which an instance occludes an object
     max_occluders: int = 4  # at most 2**max_occluders subsets per object
-    inpainter: str = "telea"  # telea | ns | biharmonic
+    inpainter: str = "telea"  # telea | ns | biharmonic | exemplar
     dilate: int = 2  # pixels the occluder mask grows before inpainting
     radius: int = 5  # inpainting radius in pixels
 

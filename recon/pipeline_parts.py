@@ -42,6 +42,11 @@ class StageSettings:
     occlusion: dict
 
 
+def inpainter_params(occ) -> dict:
+    """The occlusion group's settings the chosen inpainter takes (the radius: OpenCV's)."""
+    return {"radius": occ["radius"]} if occ["inpainter"] in ("telea", "ns") else {}
+
+
 def stage_settings(cfg) -> StageSettings:
     """Read the method, ablation, occlusion and render groups into frozen stage settings."""
     from recon.config import ablated_weights, object_fit_options
@@ -186,7 +191,7 @@ def _candidates(inp, detections, k, settings: StageSettings, cache, tracker) -> 
 
     refinement = refine_object_masks(
         inp.image, detections, k, ColourKeySegmenter(),
-        make_inpainter(occ["inpainter"], radius=occ["radius"]),
+        make_inpainter(occ["inpainter"], **inpainter_params(occ)),
         iou_threshold=float(occ["iou_threshold"]), max_occluders=int(occ["max_occluders"]),
         dilate=int(occ["dilate"]), cache=cache)
     out = []

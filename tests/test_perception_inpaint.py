@@ -61,3 +61,33 @@ def test_factory_and_params():
         make_inpainter("ns", margin=3)
     with pytest.raises(ReconError, match="mask"):
         telea.inpaint(np.zeros((5, 5, 3), np.uint8), np.zeros((4, 5), bool))
+
+
+def test_exemplar_inpainting_continues_structure_that_diffusion_blurs():
+    """Vertical stripes with a rectangular hole: copying known patches restores the stripes;
+    Telea's diffusion smears them."""
+    from recon.perception import make_inpainter
+
+    h = w = 96
+    image = np.zeros((h, w, 3), np.uint8)
+    stripes = (np.arange(w) // 8) % 2 == 0
+    image[:, stripes] = (200, 60, 30)
+    image[:, ~stripes] = (20, 90, 200)
+    hole = np.zeros((h, w), bool)
+    hole[30:60, 35:58] = True
+    filled = make_inpainter("exemplar").inpaint(image, hole)
+    blurred = make_inpainter("telea").inpaint(image, hole)
+    err = np.abs(filled.astype(int) - image.astype(int))[hole].mean()
+    err_telea = np.abs(blurred.astype(int) - image.astype(int))[hole].mean()
+    assert err < 2.0 < 20.0 < err_telea
+    assert np.array_equal(filled[~hole], image[~hole])
+
+
+def test_exemplar_inpainter_rejects_bad_settings():
+    from recon.errors import ReconError
+    from recon.perception import make_inpainter
+
+    with pytest.raises(ReconError, match="patch"):
+        make_inpainter("exemplar", patch=4)
+    with pytest.raises(ReconError, match="some known pixels"):
+        make_inpainter("exemplar").inpaint(np.zeros((8, 8, 3), np.uint8), np.ones((8, 8), bool))

@@ -110,17 +110,22 @@ class BiharmonicInpainter:
         return out
 
 
-INPAINTER_NAMES = ("telea", "ns", "biharmonic")
+INPAINTER_NAMES = ("telea", "ns", "biharmonic", "exemplar")
 
 
 def make_inpainter(name: str, **params: Any) -> Inpainter:
-    """Build an inpainter by name: ``"telea"`` / ``"ns"`` (``radius``, default 5) or
-    ``"biharmonic"`` (``margin``, default 8)."""
+    """Build an inpainter by name: ``"telea"`` / ``"ns"`` (``radius``, default 5),
+    ``"biharmonic"`` (``margin``, default 8) or ``"exemplar"`` (``patch``, ``search``; see
+    ``recon.perception.inpaint_exemplar``)."""
     try:
         if name in OpenCVInpainter.METHODS:
             return OpenCVInpainter(name, **params)
         if name == "biharmonic":
             return BiharmonicInpainter(**params)
+        if name == "exemplar":
+            from recon.perception.inpaint_exemplar import ExemplarInpainter
+
+            return ExemplarInpainter(**params)
     except TypeError as exc:  # an unknown keyword
         raise input_error("inpainter", "params", params, f"the parameters of '{name}'") from exc
     raise input_error("inpainter", "name", name, f"one of {list(INPAINTER_NAMES)}")
