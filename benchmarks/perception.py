@@ -7,6 +7,14 @@ time, steadier on a shared machine) per object for Telea and Navier–Stokes, wi
 with a cold disk cache and with a warm one, and the peak RSS.
 
     .venv/bin/python benchmarks/perception.py [--repeats 5]
+    .venv/bin/python benchmarks/perception.py --compare [--split tune]
+
+``--compare`` scores the inpainters on synth-v2's occluded kind (tuning split by default):
+for every object whose ground-truth silhouette is hidden by other instances, the true
+occluders (the instances whose visible masks cover part of its amodal silhouette) are
+inpainted away on PHOSA's crop, the colour-key segmenter re-detects, and the re-detected mask
+is scored by IoU with the object's amodal mask (its ground-truth mesh rendered alone). The
+plain visible mask is the baseline row.
 """
 
 from __future__ import annotations
@@ -50,10 +58,75 @@ def fmt(times: list[tuple[float, float]]) -> str:
             f"{max(wall) * 1e3:6.1f}; cpu {cpu * 1e3:6.1f})")
 
 
+def compare_inpainters(split: str) -> None:
+    import torch
+
+    from recon.config import compose_config
+    from recon.data.suite import ensure_suite
+    from recon.perception.masks import dilate_mask, union_masks
+    from recon.perception.refine import match_redetection, square_crop_box
+    from recon.pipeline import load_scene_input
+    from recon.pipeline_parts import detect
+    from recon.render import render_meshes
+
+    torch.set_num_threads(1)
+    cfg = compose_config(["tracker=none"])
+    root = ensure_suite("synth-v2", split)
+    names = ("telea", "ns", "biharmonic", "exemplar")
+    scores: dict[str, list[float]] = {"visible mask": [], **{n: [] for n in names}}
+    seconds: dict[str, list[float]] = {n: [] for n in names}
+    segmenter = ColourKeySegmenter()
+    for folder in sorted(p for p in root.iterdir() if p.name.endswith("occluded")):
+        inp = load_scene_input(folder)
+        found = detect(inp, cfg)
+        for obj in inp.gt.objects():
+            with torch.no_grad():
+                amodal = render_meshes([torch.as_tensor(obj.vertices)],
+                                       [torch.as_tensor(obj.faces)], inp.camera,
+                                       with_depth=False).coverage[0].numpy() > 0.5
+            k = max(range(len(found)), key=lambda i: (found[i].mask & obj.mask).sum())
+            if found[k].category != obj.category or not (found[k].mask & obj.mask).any():
+                continue
+            occluders = [j for j, d in enumerate(found)
+                         if j != k and (d.mask & amodal).sum() > 20]
+            if not occluders:
+                continue
+            scores["visible mask"].append(_iou(found[k].mask, amodal))
+            crop = square_crop_box(found[k].bbox, amodal.shape, 0.3)
+            window = (slice(crop[1], crop[3]), slice(crop[0], crop[2]))
+            hole = dilate_mask(union_masks([found[j].mask for j in occluders], amodal.shape),
+                               2)[window]
+            for name in names:
+                t0 = time.perf_counter()
+                filled = make_inpainter(name).inpaint(inp.image[window], hole)
+                seconds[name].append(time.perf_counter() - t0)
+                match, _ = match_redetection(segmenter.detect(filled), obj.category,
+                                             found[k].bbox, crop, amodal.shape)
+                scores[name].append(_iou(match.mask, amodal) if match is not None else 0.0)
+    n = len(scores["visible mask"])
+    print(f"amodal-mask IoU, synth-v2 {split} split, occluded kind, {n} occluded objects "
+          "(true occluders removed, colour-key re-detection)")
+    for name, values in scores.items():
+        took = (f", {1e3 * statistics.median(seconds[name]):.0f} ms median per inpainting"
+                if name in seconds else "")
+        print(f"  {name:12s} IoU {np.mean(values):.3f} (min {np.min(values):.3f}){took}")
+
+
+def _iou(a: np.ndarray, b: np.ndarray) -> float:
+    union = (a | b).sum()
+    return float((a & b).sum() / union) if union else 0.0
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--compare", action="store_true",
+                        help="score the inpainters on synth-v2's occluded kind instead")
+    parser.add_argument("--split", default="tune", choices=("tune", "test"))
     args = parser.parse_args()
+    if args.compare:
+        compare_inpainters(args.split)
+        return
     segmenter = ColourKeySegmenter()
     image = scene(4)
     detect_times = timed(lambda: segmenter.detect(image), args.repeats)
