@@ -1,5 +1,6 @@
 """The object categories (PHOSA's eight), their COCO ids, interaction facts and the colour
-palette the synthetic benchmark paints with and the colour-key segmenter reads.
+palette the synthetic benchmark paints with and the colour-key segmenter reads (and the
+colours of distractor categories, which it keys to nothing).
 
 Colours are chosen by hue so that Lambert shading under white light (which scales
 brightness but keeps hue and saturation) does not move a pixel to another class.
@@ -53,6 +54,16 @@ SKIN_HSV: tuple[float, float, float] = (20.0, 0.35, 0.85)
 # Background and ground stay below this saturation.
 BACKGROUND_MAX_SATURATION = 0.2
 
+# Distractors (COCO categories outside the eight, which the method must ignore) are painted
+# at a saturation between the background's cap and the palette's, at hues at least 45
+# degrees from skin: the colour-key segmenter keys them to no category, yet they are
+# foreground (they can join an occluded object's pieces, as any occluder can).
+DISTRACTOR_HUES: dict[str, float] = {"chair": 195.0, "backpack": 105.0, "suitcase": 255.0,
+                                     "sports_ball": 165.0, "umbrella": 285.0,
+                                     "potted_plant": 135.0, "bottle": 315.0}
+DISTRACTOR_SATURATION = 0.38
+DISTRACTOR_VALUE = 0.85
+
 
 def hsv_to_rgb(h_deg: float, s: float, v: float) -> tuple[int, int, int]:
     r, g, b = colorsys.hsv_to_rgb((h_deg % 360.0) / 360.0, s, v)
@@ -60,7 +71,9 @@ def hsv_to_rgb(h_deg: float, s: float, v: float) -> tuple[int, int, int]:
 
 
 def category_rgb(category: str) -> tuple[int, int, int]:
-    """Base paint colour of an object category."""
+    """Base paint colour of an object category or of a distractor category."""
+    if category in DISTRACTOR_HUES:
+        return hsv_to_rgb(DISTRACTOR_HUES[category], DISTRACTOR_SATURATION, DISTRACTOR_VALUE)
     return hsv_to_rgb(CATEGORIES[category].hue, PALETTE_SATURATION, PALETTE_VALUE)
 
 

@@ -5,7 +5,9 @@
 library exemplar (same part names, anchors and contacts, watertight and outward-wound) and
 scales it so that its longest bounding-box dimension is a size drawn from the category's
 real-world range: log-normal about a typical size with spread ``SizeRange.sigma`` (1-sigma
-in log size, at least 0.15), redrawn until it lies within the physical bounds. The method
+in log size: 0.22, or 0.32 for the narrow ranges of bats and rackets), redrawn until it
+lies within the physical bounds, which narrows the spread to 0.15-0.21 (0.149 for rackets;
+``benchmarks/object_families.py`` prints it). The method
 never sees these sizes; it keeps its library's scale prior.
 
 Sizes (longest dimension, metres) and where the bounds come from:
@@ -13,14 +15,17 @@ Sizes (longest dimension, metres) and where the bounds come from:
 - bat 0.61-1.07, typical 0.81: youth and T-ball bats from 24 in; Official Baseball Rules
   (MLB) rule 3.02(a): at most 42 in long and 2.61 in at the thickest part; adult bats are
   mostly 32-34 in.
-- tennis_racket 0.43-0.737, typical 0.64: ITF Rules of Tennis, appendix II: the frame at
+- tennis_racket 0.43-0.737, typical 0.56: ITF Rules of Tennis, appendix II: the frame at
   most 29 in (73.7 cm) long including the handle; junior rackets 17-26 in, adult 27 in.
-- bicycle 1.30-2.00, typical 1.70: ISO 5775 wheel sizes from 406 mm (20 in) to 622 mm
-  (700c / 29 in) bead seat; 20-inch bicycles about 1.35 m long, adult bicycles with
-  0.98-1.15 m wheelbases 1.65-1.90 m.
-- motorcycle 1.70-2.60, typical 2.10: manufacturers' overall lengths, from 125 cc
-  commuters and minibikes (Honda Grom, 1.76 m) to touring bikes (Honda Gold Wing, 2.57 m;
-  Harley-Davidson touring models, 2.6 m).
+  These bounds leave a log-size spread of 0.149 (a uniform spread over them would give
+  0.156), the only category below 0.15.
+- bicycle 1.00-2.10, typical 1.60: children's bicycles (ISO 8098: saddle heights
+  435-635 mm; 16-inch wheels, about 1.05 m long) and, by ISO 5775 wheel sizes, adult
+  bicycles from 406 mm (20 in) to 622 mm (700c / 29 in) bead seat, 1.35-1.90 m long, to
+  touring and long-tail bicycles of 2.0-2.1 m.
+- motorcycle 1.45-2.70, typical 2.00: manufacturers' overall lengths, from minibikes
+  (Honda Monkey 125, 1.49 m; Grom, 1.76 m) and 125 cc commuters to touring bikes (Honda
+  Gold Wing, 2.57 m; Harley-Davidson touring models, 2.6 m).
 - skateboard 0.55-1.30, typical 0.80: plastic cruisers from 22 in (0.56 m), street decks
   28-33 in (0.71-0.84 m), longboards to about 50 in (1.27 m).
 - surfboard 1.50-3.30, typical 2.10: fish and shortboards from 5 ft (1.5 m); longboards
@@ -63,10 +68,10 @@ class SizeRange:
 
 
 SIZES: dict[str, SizeRange] = {
-    "bat": SizeRange(0.61, 0.81, 1.07, 0.22),
-    "tennis_racket": SizeRange(0.43, 0.64, 0.737, 0.30),
-    "bicycle": SizeRange(1.30, 1.70, 2.00, 0.20),
-    "motorcycle": SizeRange(1.70, 2.10, 2.60, 0.20),
+    "bat": SizeRange(0.61, 0.81, 1.07, 0.32),
+    "tennis_racket": SizeRange(0.43, 0.56, 0.737, 0.32),
+    "bicycle": SizeRange(1.00, 1.60, 2.10, 0.22),
+    "motorcycle": SizeRange(1.45, 2.00, 2.70, 0.22),
     "skateboard": SizeRange(0.55, 0.80, 1.30, 0.20),
     "surfboard": SizeRange(1.50, 2.10, 3.30, 0.22),
     "laptop": SizeRange(0.22, 0.32, 0.45, 0.22),
@@ -85,14 +90,18 @@ FAMILIES: dict[str, Callable[[np.random.Generator, float], tuple[dict, Design]]]
 }
 
 
-def draw_size(category: str, rng: np.random.Generator) -> float:
-    """A longest dimension in metres for an object of ``category`` (see ``SIZES``)."""
-    r = SIZES[_check(category)]
+def sample_size(r: SizeRange, rng: np.random.Generator) -> float:
+    """A size in metres: log-normal about ``r.typical``, redrawn until within the bounds."""
     for _ in range(MAX_SIZE_DRAWS):
         size = float(r.typical * np.exp(r.sigma * rng.standard_normal()))
         if r.low <= size <= r.high:
             return size
-    raise AssertionError(f"{category}: no size within [{r.low}, {r.high}]")  # p < 1e-100
+    raise AssertionError(f"no size within [{r.low}, {r.high}] in {MAX_SIZE_DRAWS} draws")
+
+
+def draw_size(category: str, rng: np.random.Generator) -> float:
+    """A longest dimension in metres for an object of ``category`` (see ``SIZES``)."""
+    return sample_size(SIZES[_check(category)], rng)
 
 
 def parameter_hash(parameters: dict) -> str:

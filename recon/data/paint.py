@@ -1,7 +1,8 @@
 """Colours and textures of synthetic images: background, per-face paint, texture noise.
 
 People wear one clothing colour per person slot, with skin on the head, neck and hands;
-objects carry their category's colour (``recon.categories``). Background and ground stay
+objects carry their category's colour (``recon.categories``), distractors too (a colour the
+colour-key segmenter keys to no category). Background and ground stay
 below the palette's saturation cap so the colour-key segmenter can tell them apart.
 """
 

@@ -6,16 +6,19 @@ centroids. The library exemplar is then fitted to the object by a similarity tra
 (rotation and one scale): from each of the 24 axis-aligned rotations and yaw turns between
 them, iterative closest points with symmetric correspondences and a least-squares
 similarity (Umeyama) step refine rotation and scale; the smallest Chamfer distance wins.
-The Chamfer distance is the mean of the two directed mean point-to-nearest-point
-distances (in metres, in the object's frame) and is divided by the object's longest
-bounding-box dimension.
+The Chamfer distance is the mean of the two directed mean distances from one shape's
+surface samples to the other's surface (in metres, in the object's frame; alignment ranks
+fits by distances to dense samples, the final figure uses the exact surfaces) and is
+divided by the object's longest bounding-box dimension.
 """
 
 from __future__ import annotations
 
 import itertools
+from dataclasses import dataclass
 
 import numpy as np
+import trimesh
 from scipy.spatial import cKDTree
 
 SAMPLES = 1000  # per shape, for the alignment
@@ -23,6 +26,7 @@ DENSE_SAMPLES = 12000  # per shape, the nearest points the final distance is mea
 ICP_ITERATIONS = 12
 YAW_STEPS_DEG = (45.0,)  # extra turns about each axis beside the axis-aligned ones
 REFINED_STARTS = 4  # starts (best by their first Chamfer distance) refined by ICP
+RANKING_SAMPLES = 300  # samples per shape that rank the starts
 
 
 def surface_samples(vertices: np.ndarray, faces: np.ndarray, count: int,
@@ -98,34 +102,67 @@ def _icp(target, tree_t, source, rot, scale, shift, iterations):
     return rot, scale, shift
 
 
-def fitted_chamfer(target: np.ndarray, source: np.ndarray, target_dense: np.ndarray,
-                   source_dense: np.ndarray) -> float:
-    """Smallest Chamfer distance between ``target`` (N, 3) and ``source`` (M, 3), both
-    centred, with ``source`` moved by a similarity transform (see the module docstring).
-    Alignment uses the sparse samples; the distance runs from each shape's sparse samples
-    to the other's dense samples (``*_dense``, (N', 3)), so sampling adds little to it."""
+@dataclass(frozen=True)
+class Fit:
+    """A similarity taking a source shape onto a target: x -> scale * rot @ (x - source_centre)
+    + shift + target_centre, and the Chamfer distance (metres) it leaves between the samples."""
+
+    rot: np.ndarray
+    scale: float
+    shift: np.ndarray
+    source_centre: np.ndarray
+    target_centre: np.ndarray
+    distance: float
+
+    def apply(self, points: np.ndarray) -> np.ndarray:
+        """(N, 3) source points moved onto the target."""
+        return (self.scale * (points - self.source_centre) @ self.rot.T + self.shift
+                + self.target_centre)
+
+
+def fit_similarity(target: np.ndarray, source: np.ndarray, target_dense: np.ndarray,
+                   source_dense: np.ndarray) -> Fit:
+    """The similarity (see the module docstring) best taking ``source`` (M, 3) onto
+    ``target`` (N, 3), both centred first. Alignment uses these sparse samples; the fit's
+    distance runs from each shape's sparse samples to the other's dense samples
+    (``*_dense``, (N', 3)), so sampling adds little to it."""
     centre_t, centre_s = target_dense.mean(0), source_dense.mean(0)
     target, target_dense = target - centre_t, target_dense - centre_t
     source, source_dense = source - centre_s, source_dense - centre_s
     tree_t = cKDTree(target)
     scale = np.sqrt((target ** 2).sum(1).mean() / (source ** 2).sum(1).mean())
     starts = candidate_rotations()
-    first = [chamfer(target, scale * source @ r.T, tree_a=tree_t) for r in starts]
+    few_t, few_s = target[:RANKING_SAMPLES], source[:RANKING_SAMPLES]  # random subsets
+    tree_few = cKDTree(few_t)
+    first = [chamfer(few_t, scale * few_s @ r.T, tree_a=tree_few) for r in starts]
     tree_dense = cKDTree(target_dense)
-    best = np.inf
+    best = None
     for k in np.argsort(first)[:REFINED_STARTS]:
         rot, s, shift = _icp(target, tree_t, source, starts[k], scale, np.zeros(3),
                              ICP_ITERATIONS)
         moved, moved_dense = s * source @ rot.T + shift, s * source_dense @ rot.T + shift
         distance = 0.5 * float(cKDTree(moved_dense).query(target)[0].mean()
                                + tree_dense.query(moved)[0].mean())
-        best = min(best, distance)
+        if best is None or distance < best.distance:
+            best = Fit(rot, float(s), shift, centre_s, centre_t, distance)
     return best
+
+
+def surface_chamfer(mesh_a: trimesh.Trimesh, points_a: np.ndarray, mesh_b: trimesh.Trimesh,
+                    points_b: np.ndarray) -> float:
+    """Chamfer distance from surface samples to the other mesh's exact surface: the mean of
+    the mean distances of ``points_a`` (N, 3) to ``mesh_b`` and ``points_b`` to ``mesh_a``."""
+    to_b = trimesh.proximity.closest_point(mesh_b, points_a)[1]
+    to_a = trimesh.proximity.closest_point(mesh_a, points_b)[1]
+    return 0.5 * float(to_b.mean() + to_a.mean())
 
 
 def exemplar_distance(exemplar, library, samples: int = SAMPLES, seed: int = 0) -> float:
     """Chamfer distance from ``exemplar`` to the best-aligned exemplar of its category in
-    ``library`` (an ``ObjectLibrary``), divided by ``exemplar.longest_dimension``."""
+    ``library`` (an ``ObjectLibrary``), divided by ``exemplar.longest_dimension``.
+
+    Every library exemplar of the category is fitted (``fit_similarity``); the best fit's
+    distance is then measured from surface samples to the exact surfaces."""
     rng = np.random.default_rng(seed)
 
     def sampled(ex):
@@ -133,8 +170,12 @@ def exemplar_distance(exemplar, library, samples: int = SAMPLES, seed: int = 0) 
                 surface_samples(ex.vertices, ex.faces, DENSE_SAMPLES, rng))
 
     target, target_dense = sampled(exemplar)
-    best = np.inf
+    fits = []
     for ex in library.exemplars(exemplar.category):
         source, source_dense = sampled(ex)
-        best = min(best, fitted_chamfer(target, source, target_dense, source_dense))
-    return best / exemplar.longest_dimension
+        fits.append((fit_similarity(target, source, target_dense, source_dense), ex, source))
+    fit, ex, source = min(fits, key=lambda f: f[0].distance)
+    moved = trimesh.Trimesh(fit.apply(np.asarray(ex.vertices, np.float64)), ex.faces,
+                            process=False)
+    distance = surface_chamfer(exemplar.to_trimesh(), target, moved, fit.apply(source))
+    return distance / exemplar.longest_dimension
