@@ -5,7 +5,7 @@
 library exemplar (same part names, anchors and contacts, watertight and outward-wound) and
 scales it so that its longest bounding-box dimension is a size drawn from the category's
 real-world range: log-normal about a typical size with spread ``SizeRange.sigma`` (1-sigma
-in log size: 0.22, or 0.32 for the narrow ranges of bats and rackets), redrawn until it
+in log size: 0.22, or 0.40 and 0.32 for the narrow ranges of bats and rackets), redrawn until it
 lies within the physical bounds, which narrows the spread to 0.15-0.21 (0.149 for rackets;
 ``benchmarks/object_families.py`` prints it). The method
 never sees these sizes; it keeps its library's scale prior.
@@ -68,7 +68,7 @@ class SizeRange:
 
 
 SIZES: dict[str, SizeRange] = {
-    "bat": SizeRange(0.61, 0.81, 1.07, 0.32),
+    "bat": SizeRange(0.61, 0.81, 1.07, 0.40),
     "tennis_racket": SizeRange(0.43, 0.56, 0.737, 0.32),
     "bicycle": SizeRange(1.00, 1.60, 2.10, 0.22),
     "motorcycle": SizeRange(1.45, 2.00, 2.70, 0.22),

@@ -3,9 +3,11 @@ the best-aligned library exemplar of its category, relative to the object's size
 
 Both shapes are sampled on their surfaces (area-weighted) and centred on their sample
 centroids. The library exemplar is then fitted to the object by a similarity transform
-(rotation and one scale): from each of the 24 axis-aligned rotations and yaw turns between
-them, iterative closest points with symmetric correspondences and a least-squares
-similarity (Umeyama) step refine rotation and scale; the smallest Chamfer distance wins.
+(rotation and one scale). Starting rotations: the 24 axis-aligned ones, each also turned
+by 45 degrees about each axis, and the 24 that match the two shapes' principal axes; the
+starts with the smallest Chamfer distance (on a subset of samples) are refined by
+iterative closest points with symmetric correspondences and a least-squares similarity
+(Umeyama) step for rotation, scale and shift; the smallest Chamfer distance wins.
 The Chamfer distance is the mean of the two directed mean distances from one shape's
 surface samples to the other's surface (in metres, in the object's frame; alignment ranks
 fits by distances to dense samples, the final figure uses the exact surfaces) and is
@@ -23,7 +25,7 @@ from scipy.spatial import cKDTree
 
 SAMPLES = 1000  # per shape, for the alignment
 DENSE_SAMPLES = 12000  # per shape, the nearest points the final distance is measured to
-ICP_ITERATIONS = 12
+ICP_ITERATIONS = 30
 YAW_STEPS_DEG = (45.0,)  # extra turns about each axis beside the axis-aligned ones
 REFINED_STARTS = 4  # starts (best by their first Chamfer distance) refined by ICP
 RANKING_SAMPLES = 300  # samples per shape that rank the starts
@@ -69,6 +71,17 @@ def candidate_rotations() -> list[np.ndarray]:
     base = axis_rotations()
     turns = [_turn(axis, d) for axis in range(3) for d in YAW_STEPS_DEG]
     return base + [t @ r for r in base for t in turns]
+
+
+def principal_rotations(target: np.ndarray, source: np.ndarray) -> list[np.ndarray]:
+    """The 24 rotations taking the principal axes of centred ``source`` (M, 3) onto those of
+    ``target`` (N, 3) in every axis-aligned correspondence (permutations and signs)."""
+    def axes(points):
+        frame = np.linalg.eigh(points.T @ points)[1]
+        return frame * np.sign(np.linalg.det(frame))  # a proper frame
+
+    et, es = axes(target), axes(source)
+    return [et @ r @ es.T for r in axis_rotations()]
 
 
 def _similarity(src: np.ndarray, dst: np.ndarray) -> tuple[np.ndarray, float]:
@@ -131,7 +144,7 @@ def fit_similarity(target: np.ndarray, source: np.ndarray, target_dense: np.ndar
     source, source_dense = source - centre_s, source_dense - centre_s
     tree_t = cKDTree(target)
     scale = np.sqrt((target ** 2).sum(1).mean() / (source ** 2).sum(1).mean())
-    starts = candidate_rotations()
+    starts = candidate_rotations() + principal_rotations(target_dense, source_dense)
     few_t, few_s = target[:RANKING_SAMPLES], source[:RANKING_SAMPLES]  # random subsets
     tree_few = cKDTree(few_t)
     first = [chamfer(few_t, scale * few_s @ r.T, tree_a=tree_few) for r in starts]
