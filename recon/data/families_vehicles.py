@@ -125,22 +125,32 @@ def draw_motorcycle(rng: np.random.Generator, size: float) -> tuple[dict, Design
         "rake": rng.uniform(28.0, 36.0) if cruiser else rng.uniform(22.0, 28.0),
         "seat_h": rng.uniform(0.62, 0.72) if cruiser else rng.uniform(0.76, 0.90),
         "tank_len": rng.uniform(0.38, 0.62), "tank_h": rng.uniform(0.10, 0.20),
-        "bar_h": rng.uniform(0.05, 0.35), "bar_half": rng.uniform(0.30, 0.44),
+        "clamp_rise": rng.uniform(0.20, 0.32) if cruiser else rng.uniform(0.03, 0.15),
+        "bar_h": rng.uniform(0.04, 0.20) if cruiser else rng.uniform(-0.02, 0.10),
+        "bar_half": rng.uniform(0.30, 0.44),
         "engine": rng.uniform(0.34, 0.55), "tail": rng.uniform(0.2, 0.45),
         "tyre_rear": rng.uniform(0.12, 0.20), "peg_x": rng.uniform(-0.2, 0.35),
     }
     rear = (-p["wheelbase"] / 2, p["rear_r"], 0.0)
     front = (p["wheelbase"] / 2, p["front_r"], 0.0)
     seat_h = p["seat_h"]
-    fork_len = (seat_h + 0.25 - front[1]) / np.cos(np.radians(p["rake"]))
+    fork_len = (seat_h + p["clamp_rise"] - front[1]) / np.cos(np.radians(p["rake"]))
     clamp = _along(front, 90.0 + p["rake"], fork_len)
     tank_front, tank_back = clamp[0] - 0.08, clamp[0] - 0.08 - p["tank_len"]
     top = seat_h + p["tank_h"]
-    tank = hull(_mirrored([(tank_front, top - 0.02, 0.10), (tank_back + 0.05, top, 0.14),
-                           (tank_back, seat_h + 0.02, 0.13), (tank_front, seat_h - 0.12, 0.12),
-                           (tank_back + 0.1, seat_h - 0.15, 0.13)]))
-    engine_c = (0.5 * (tank_front + tank_back), 0.42, 0.0)
-    body = [tank, box((p["engine"], 0.30, 0.28), engine_c),
+    tank = hull_of([
+        ellipsoid((0.10, 0.5 * p["tank_h"] + 0.04, 0.11), (tank_front - 0.06, top - 0.5 *
+                                                            p["tank_h"] - 0.03, 0.0), 10),
+        ellipsoid((0.12, 0.5 * p["tank_h"] + 0.06, 0.15), (0.5 * (tank_front + tank_back),
+                                                            top - 0.5 * p["tank_h"] - 0.05, 0.0),
+                  10),
+        ellipsoid((0.08, 0.08, 0.12), (tank_back + 0.06, seat_h - 0.02, 0.0), 10)])
+    engine_c = (clamp[0] - 0.42, 0.40, 0.0)
+    frame = hull(_mirrored([(clamp[0] - 0.05, seat_h - 0.05, 0.05),
+                            (engine_c[0] + 0.5 * p["engine"], 0.52, 0.1),
+                            (engine_c[0] - 0.5 * p["engine"], 0.52, 0.1),
+                            (tank_back, seat_h - 0.08, 0.08)]))
+    body = [tank, frame, box((p["engine"], 0.32, 0.28), engine_c),
             rod((*clamp[:2], 0.10), (*front[:2], 0.10), 0.026, 6),
             rod((*clamp[:2], -0.10), (*front[:2], -0.10), 0.026, 6),
             box((0.10, 0.05, 0.26), clamp),

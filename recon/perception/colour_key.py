@@ -2,7 +2,9 @@
 
 The benchmark paints every object category and every person slot's clothing with one
 saturated palette hue, skin with an orange hue at low saturation, and keeps background and
-ground below ``BACKGROUND_MAX_SATURATION`` (``recon.categories``). Lambert shading under
+ground below ``BACKGROUND_MAX_SATURATION`` (``recon.categories``); distractors (objects of
+other categories) sit at a saturation between the two, at hues away from skin, so they key
+to nothing but count as foreground. Lambert shading under
 white light scales brightness but keeps hue and saturation, so pixels are classified in HSV:
 
 1. a pixel bright enough and saturated like the palette takes the nearest palette hue
