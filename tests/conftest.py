@@ -21,10 +21,10 @@ def body_model():
 
 @pytest.fixture(scope="session")
 def occluded_suite(tmp_path_factory, body_model):
-    """Three benchmark scenes of the 'occluded' kind (an object behind people)."""
+    """Three synth-v1 scenes of the 'occluded' kind (an object behind two people)."""
     from recon.data.generate import generate_suite
     from recon.objects import load_library
 
     out = tmp_path_factory.mktemp("occluded")
     return generate_suite(out, seed=11, count=3, kind="occluded", model=body_model,
-                          library=load_library())
+                          library=load_library(), version="v1")
