@@ -27,7 +27,7 @@ JOBS = ["ablation=full,tracker=none", "ablation=no_collision,tracker=none"]
 ON_SLURM = ["hydra/launcher=slurm", "hydra.launcher.partition=debug",
             "hydra.launcher.cpus_per_task=1", "hydra.launcher.mem_gb=1",
             "hydra.launcher.timeout_min=10"]
-LONG = "method.joint.iterations=400"  # a job that runs long enough to be cancelled mid-run
+LONG = "method.joint.iterations=30"  # a job that runs long enough to be cancelled mid-run
 
 
 @pytest.fixture(scope="module")
@@ -155,20 +155,18 @@ def test_submitting_the_finished_sweep_again_skips_both_jobs(sweeps, suite):
 def test_a_job_cancelled_mid_run_is_redone_by_the_next_submission(tmp_path, cluster, suite,
                                                                    sweeps):
     env = environment(cluster, sweeps["slurm"][0] / "cache")  # the shared cache
-    overrides = [f"data.root={suite}", *SWEEP[:3], "ablation=full", f"{LONG},3", *ON_SLURM]
-    sweep = tmp_path / "multirun" / "pair"
-    long_job = sweep / f"ablation=full,{LONG},tracker=none"
-    short_job = sweep / "ablation=full,method.joint.iterations=3,tracker=none"
+    overrides = [f"data.root={suite}", *SWEEP[:3], "ablation=full", LONG, *ON_SLURM]
+    job = tmp_path / "multirun" / "pair" / f"ablation=full,{LONG},tracker=none"
     launcher = subprocess.Popen([str(BIN / "recon-run"), "-m", *overrides], cwd=tmp_path,
                                 env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                 text=True, start_new_session=True)
     try:
         deadline = time.monotonic() + 120
-        while (jobs_of(sweep).get(long_job.name, {}).get("status") != "running"
+        while (jobs_of(job.parent).get(job.name, {}).get("status") != "running"
                and time.monotonic() < deadline and launcher.poll() is None):
             time.sleep(0.1)
-        assert jobs_of(sweep)[long_job.name]["status"] == "running"
-        task = slurm_id(long_job)
+        assert jobs_of(job.parent)[job.name]["status"] == "running"
+        task = slurm_id(job)
         subprocess.run(["scancel", task], env=env, check=True, timeout=60)
         out, _ = launcher.communicate(timeout=180)
     finally:
@@ -176,20 +174,46 @@ def test_a_job_cancelled_mid_run_is_redone_by_the_next_submission(tmp_path, clus
             os.killpg(launcher.pid, signal.SIGKILL)
             launcher.wait()
     assert launcher.returncode != 0  # the sweep reports the job that did not finish
-    assert f"Job {task}" in out and "CANCELLED" in out
+    assert f"Job {task}" in out and "state: CANCELLED" in out
     assert final_state(task, env) == "CANCELLED"
-    killed = jobs_of(sweep)
-    assert killed[long_job.name]["status"] == "running"  # stopped mid-run, never finished
-    assert not (long_job / "metrics.csv").exists()
-    assert killed[short_job.name]["status"] == "ok"
+    killed = jobs_of(job.parent)[job.name]
+    assert killed["status"] == "running" and not killed["scenes"]  # stopped mid-run
+    assert not (job / "metrics.csv").exists()
 
     again = recon_run(overrides, tmp_path, env)
     assert again.returncode == 0, again.stdout + again.stderr
-    redone = jobs_of(sweep)
-    assert redone[short_job.name] == killed[short_job.name]  # skipped
-    assert "skipped" in slurm_log(sweep, short_job)
-    assert redone[long_job.name]["status"] == "ok"
-    assert redone[long_job.name]["run_key"] == killed[long_job.name]["run_key"]
-    assert redone[long_job.name]["started"] > killed[long_job.name]["started"]
-    assert (long_job / "metrics.csv").is_file()
+    redone = jobs_of(job.parent)[job.name]
+    assert redone["status"] == "ok" and redone["run_key"] == killed["run_key"]
+    assert redone["started"] > killed["started"]
+    assert (job / "metrics.csv").is_file()
     assert "Bypassing sacct error" not in out + again.stdout + again.stderr
+    print(f"\nthe redone job took {redone['seconds']:.1f} s")
+
+
+def test_without_accounting_states_come_from_squeue_and_unlisted_jobs_count_as_ended():
+    from recon.harness.slurm_queue import ENDED, make_watcher
+
+    watcher = make_watcher()
+    watcher.from_queue = True  # as decided for a cluster with accounting_storage/none
+    for job_id in ("41_0", "41_1", "42_0", "40_3"):
+        watcher.register_job(job_id)
+    info = watcher.read_info(b"41_0|COMPLETED|node1\n41_1|CANCELLED|node1\n42_[0-1]|PENDING|\n")
+    assert info["41_0"]["State"] == "COMPLETED" and info["41_1"]["State"] == "CANCELLED"
+    assert info["42_0"]["State"] == info["42_1"]["State"] == "PENDING"  # a pending array
+    assert info["40_3"]["State"] == ENDED  # no longer known to the controller: it has ended
+    watcher._info_dict.update(info)
+    assert watcher.is_done("40_3", mode="cache") and watcher.is_done("41_1", mode="cache")
+    assert not watcher.is_done("42_0", mode="cache")
+    command = watcher._make_command()
+    assert command[0] == "squeue" and "--states=all" in command
+
+
+def test_with_accounting_the_watcher_is_submitits_own():
+    from recon.harness.slurm_queue import make_watcher
+
+    watcher = make_watcher()
+    watcher.from_queue = False
+    watcher.register_job("7_0")
+    assert watcher._make_command()[0] == "sacct"
+    sacct = "JobID|State|NodeList\n7_0|RUNNING|node1\n7_0.0|RUNNING|node1\n"
+    assert watcher.read_info(sacct)["7_0"]["State"] == "RUNNING"
