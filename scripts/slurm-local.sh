@@ -32,8 +32,13 @@ pid_of() { cat "$DIR/run/$1.pid" 2>/dev/null || true; }
 alive() { local pid; pid=$(pid_of "$1"); [ -n "$pid" ] && kill -0 "$pid" 2>/dev/null; }
 all_alive() { local d; for d in "${DAEMONS[@]}"; do alive "$d" || return 1; done; }
 
-free_port() {
-  python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])'
+free_ports() {  # two distinct free TCP ports: slurmctld's and slurmd's
+  python3 -c '
+import socket
+socks = [socket.socket() for _ in range(2)]
+for s in socks:
+    s.bind(("127.0.0.1", 0))
+print(*(s.getsockname()[1] for s in socks))'
 }
 
 need_tools() {
@@ -122,7 +127,8 @@ start() {
   mkdir -p "$DIR"
   chmod 0700 "$DIR"
   mkdir -p "$DIR/run" "$DIR/state" "$DIR/spool" "$DIR/log"
-  if [ ! -s "$CONF" ]; then write_conf "$(free_port)" "$(free_port)"; fi
+  # shellcheck disable=SC2046  # two words on purpose
+  if [ ! -s "$CONF" ]; then write_conf $(free_ports); fi
   start_munged || die "munged did not start; see $DIR/log/munged.log"
   SLURM_CONF="$CONF" slurmctld -f "$CONF" || die "slurmctld did not start; see $DIR/log"
   SLURM_CONF="$CONF" slurmd -f "$CONF" -N localhost || die "slurmd did not start; see $DIR/log"
