@@ -136,6 +136,9 @@ def test_slurm_launcher_composes_onto_submitit():
     cfg = compose_config(["hydra/launcher=slurm"], return_hydra_config=True)
     assert cfg.hydra.launcher._target_.endswith("SlurmLauncher")
     assert cfg.hydra.launcher.timeout_min == 120
+    callback = cfg.hydra.callbacks.slurm_queue._target_  # job states without sacct
+    assert callback == "recon.harness.slurm_queue.SlurmQueueStatus"
+    assert "slurm_queue" not in (compose_config([], return_hydra_config=True).hydra.callbacks or {})
 
 
 def test_cache_dir_follows_the_environment(monkeypatch, tmp_path):
