@@ -138,16 +138,16 @@ start() {
 }
 
 stop_daemons() {
-  local d pid i
-  for d in slurmd slurmctld munged; do  # the reverse of the start order
+  local d pid i pids=()
+  for d in "${DAEMONS[@]}"; do
     pid=$(pid_of "$d")
-    if [ -n "$pid" ] && kill -0 "$pid" 2>/dev/null; then
-      kill "$pid"
-      for i in $(seq 1 50); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
-      if kill -0 "$pid" 2>/dev/null; then kill -9 "$pid"; fi
-    fi
-    rm -f "$DIR/run/$d.pid"
+    if [ -n "$pid" ] && kill -0 "$pid" 2>/dev/null; then kill "$pid" && pids+=("$pid"); fi
   done
+  for pid in "${pids[@]}"; do  # ten seconds to shut down, then SIGKILL
+    for i in $(seq 1 100); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
+    if kill -0 "$pid" 2>/dev/null; then kill -9 "$pid"; fi
+  done
+  for d in "${DAEMONS[@]}"; do rm -f "$DIR/run/$d.pid"; done
 }
 
 stop() {

@@ -54,12 +54,13 @@ def cluster(tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def suite(tmp_path_factory):
+def suite(tmp_path_factory, body_model):
+    """One scene with people and objects (what recon-synth --kind mixed --count 1 writes)."""
+    from recon.data.generate import generate_suite
+    from recon.objects import load_library
+
     out = tmp_path_factory.mktemp("suite")
-    done = subprocess.run([str(BIN / "recon-synth"), "--out", str(out), "--seed", "0",
-                           "--count", "1", "--kind", "mixed"], capture_output=True, text=True,
-                          timeout=600)
-    assert done.returncode == 0, done.stderr
+    generate_suite(out, 0, 1, "mixed", body_model, load_library())
     return out
 
 
