@@ -21,6 +21,7 @@ colour-key segmenter keys to no category (see ``recon.categories.DISTRACTOR_HUES
 from __future__ import annotations
 
 from collections.abc import Callable
+
 import numpy as np
 
 from recon.categories import DISTRACTOR_HUES
