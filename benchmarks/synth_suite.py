@@ -78,7 +78,7 @@ def main() -> None:
               f"E_{family}-depth {_f(depth)} % (mean over images)")
     avg = metrics.average_over_images(rows)
     print(f"at initialisation: PCDR {_f(avg['PCDR'])} %, people's centroid error "
-          f"{_f(avg.get('transl_err_H'), 2)} m")
+          f"{_f(avg.get('trans_err_H_m'), 2)} m")
     print(f"peak RSS {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")
 
 
