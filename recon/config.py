@@ -31,6 +31,9 @@ DEVICES = ("cpu", "cuda", "auto")
 TRACKERS = ("rerun", "none")
 HUMAN_DOF = ("rotation", "translation", "scale")
 DEPTH_NORMALISATIONS = ("image", "pair")
+# Detections scoring lower are ignored (COCO detector): recon-prepare's --min-score default,
+# and the run's threshold for a scene whose prepare.json names none.
+DEFAULT_MIN_SCORE = 0.5
 
 
 @dataclass
@@ -42,6 +45,9 @@ class DataConfig:
     scenes: list[str] | None = None  # keep only these scene names
     detector: str = "colour_key"  # colour_key | coco
     detections: str = "detections.json"  # per-scene COCO results file (detector=coco)
+    # detector=coco: detections scoring lower are ignored; null = each scene's own threshold
+    # (the --min-score its prepare.json records), else DEFAULT_MIN_SCORE
+    min_score: float | None = None
     # ignore each scene's camera.json and use PHOSA's f = long image side (robustness to an
     # unknown focal length)
     assume_default_focal: bool = False
@@ -241,6 +247,8 @@ def validate(cfg: DictConfig) -> None:
     _check_range("render.far", cfg.render.far, 1e-3)
     if cfg.data.limit is not None:
         _check_range("data.limit", cfg.data.limit, 1)
+    if cfg.data.get("min_score") is not None:
+        _check_range("data.min_score", cfg.data.min_score, 0.0, 1.0)
     if cfg.body.model == "smplx" and not cfg.body.model_path:
         raise input_error("config", "body.model_path", cfg.body.model_path,
                           "the folder of the SMPL-X model files when body.model=smplx")

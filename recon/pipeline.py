@@ -84,7 +84,12 @@ def load_scene_input(folder: str | Path, assume_default_focal: bool = False) -> 
     if bgr is None:
         raise input_error(image_path, "image", image_path.name, "a readable PNG/JPEG image")
     image = np.ascontiguousarray(bgr[..., ::-1])
-    humans, header = read_humans(folder / "init" / "humans.json")
+    humans_path = folder / "init" / "humans.json"
+    if not humans_path.is_file():
+        raise ReconError(f"{humans_path}: file not found; a photo's scene folder is written by "
+                         f"recon-prepare IMAGE --out {folder} (people from --humans FILE, or "
+                         "fitted to their masks)")
+    humans, header = read_humans(humans_path)
     gt = read_scene(folder / "gt", load_image=False) if (folder / "gt" / "scene.json").is_file() \
         else None
     camera_path = folder / "camera.json"

@@ -66,7 +66,8 @@ def test_round_trip_of_masks_categories_and_boxes(tmp_path):
     np.testing.assert_array_equal(dets[1].mask, b)
     assert dets[0].bbox == (10.0, 5.0, 40.0, 30.0) and dets[0].score == 0.99
     assert len(load_coco_detections(path, (H, W), score_threshold=0.1)) == 3
-    assert load_coco_detections(path, (H, W), score_threshold=0.99) == []  # strictly above
+    assert len(load_coco_detections(path, (H, W), score_threshold=0.99)) == 1  # score >= it
+    assert load_coco_detections(path, (H, W), score_threshold=0.995) == []
 
 
 def test_save_then_load_is_identical(tmp_path):

@@ -10,14 +10,17 @@ from recon.errors import ReconError, input_error
 
 
 def is_scene_folder(folder: Path) -> bool:
-    """A benchmark scene (gt/), a recon-scene/1 folder, or a user's scene: image.png with
-    init/humans.json."""
+    """A benchmark scene (gt/), a recon-scene/1 folder, or a user's scene: image.png (with
+    init/humans.json, which the scene's run asks for when it is missing)."""
     return ((folder / "gt" / "scene.json").is_file() or (folder / "scene.json").is_file()
-            or ((folder / "image.png").is_file() and (folder / "init" / "humans.json").is_file()))
+            or (folder / "image.png").is_file())
 
 
 def data_root(cfg: DictConfig) -> Path:
     """``data.root``, or the built-in suite (generated into the cache on first use)."""
+    if cfg.data.root is None and cfg.data.detector == "coco":
+        raise input_error("config", "data.root", None, "the folder of scene folders that "
+                          "recon-prepare wrote (data.detector=coco reads their detections)")
     if cfg.data.root is None:
         from recon.data.suite import default_suite_root
 
@@ -38,8 +41,7 @@ def find_scenes(cfg: DictConfig, root: Path | None = None) -> list[Path]:
         found = sorted((p for p in root.iterdir() if p.is_dir() and is_scene_folder(p)),
                        key=lambda p: p.name)
     if not found:
-        raise ReconError(f"{root}: no scene folders (subfolders with gt/scene.json or "
-                         "scene.json); expected a folder written by recon-synth --out")
+        raise ReconError(_no_scenes_message(root, cfg))
     if cfg.data.scenes is not None:
         wanted = [str(s) for s in cfg.data.scenes]
         names = {p.name for p in found}
@@ -53,3 +55,15 @@ def find_scenes(cfg: DictConfig, root: Path | None = None) -> list[Path]:
     if cfg.data.limit is not None:
         found = found[: int(cfg.data.limit)]
     return found
+
+
+def _no_scenes_message(root: Path, cfg: DictConfig) -> str:
+    """Why ``root`` has no scene folders, in the words of the data it looks like."""
+    images = [p for p in root.iterdir() if p.suffix.lower() in (".jpg", ".jpeg", ".png")]
+    if images or cfg.data.detector == "coco":
+        return (f"{root}: no scene folders; make one per photo with recon-prepare IMAGE --out "
+                f"{root}/NAME --detections FILE (or --boxes FILE), then recon-run data=photos "
+                f"data.root={root}")
+    return (f"{root}: no scene folders (subfolders with gt/scene.json or scene.json); "
+            "expected a folder written by recon-synth --out, or photos prepared by "
+            "recon-prepare")

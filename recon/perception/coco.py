@@ -3,16 +3,18 @@ segmenters write): a JSON list of ``{"image_id", "category_id", "bbox": [x, y, w
 "score", "segmentation": RLE}``.
 
 Categories are mapped by COCO id (``recon.categories.coco_id_to_category``); detections of
-other COCO classes (chairs, cups, ...) are skipped with a logged warning, since the method
-has no exemplar meshes for them. A score threshold keeps detections with score strictly
-above it (as Detectron2's ``SCORE_THRESH_TEST``). A file with no detections for the image,
-or none above the threshold, gives an empty list (logged), not an error.
+other COCO classes (chairs, cups, ...) are skipped, since the method has no exemplar meshes
+for them, and so are those scoring below the threshold (``data.min_score``); one logged
+line counts both. Skipped entries need no mask. A file with no detections for the image, or
+none kept, gives an empty list (logged), not an error.
 """
 
 from __future__ import annotations
 
 import json
 import logging
+import math
+from collections import Counter
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -54,17 +56,11 @@ def _select_image(entries: list[Any], path: Path, image_id: int | str | None) ->
 
 
 def _parse_entry(entry: dict[str, Any], where: str, path: Path,
-                 image_size: tuple[int, int], table: dict[int, str]) -> Detection | None:
-    for field in ("category_id", "bbox", "score", "segmentation"):
+                 image_size: tuple[int, int], category: str) -> Detection:
+    for field in ("bbox", "segmentation"):
         if field not in entry:
             raise input_error(path, f"{where}.{field}", None,
                               "present (instance segmentation results with RLE masks)")
-    category = table.get(entry["category_id"]) if isinstance(entry["category_id"], int) \
-        else None
-    if category is None:
-        log.warning("%s: %s.category_id %r is not a person or one of our object categories; "
-                    "skipped", path, where, entry["category_id"])
-        return None
     bbox = entry["bbox"]
     if not (isinstance(bbox, list) and len(bbox) == 4 and
             all(isinstance(v, int | float) for v in bbox) and bbox[2] >= 0 and bbox[3] >= 0):
@@ -93,23 +89,35 @@ def load_coco_detections(path: str | Path, image_size: tuple[int, int],
 
     ``image_size`` is (H, W) of the image the masks must match. ``image_id`` selects the
     image when the file holds several (required then). Returns Detections (masks (H, W)
-    bool) in file order; unknown category ids are skipped with a warning; an empty list
-    when nothing remains.
+    bool) in file order with score >= ``score_threshold`` and a known category; the others
+    are counted in one logged line; an empty list when nothing remains.
     """
     path = Path(path)
     entries = _select_image(_read_entries(path), path, image_id)
     table = coco_id_to_category()
-    detections = []
+    detections, below, outside = [], 0, Counter()
     for k, entry in enumerate(entries):
-        if not isinstance(entry.get("score"), int | float):
-            raise input_error(path, f"[{k}].score", entry.get("score"), "a number")
-        if entry["score"] <= score_threshold:
-            continue
-        det = _parse_entry(entry, f"[{k}]", path, tuple(image_size), table)
-        if det is not None:
-            detections.append(det)
+        score = entry.get("score")
+        if not isinstance(score, int | float) or isinstance(score, bool) or \
+                not math.isfinite(score):
+            raise input_error(path, f"[{k}].score", score, "a finite number")
+        if "category_id" not in entry:
+            raise input_error(path, f"[{k}].category_id", None, "present (a COCO category id)")
+        cid = entry["category_id"]
+        category = table.get(cid) if isinstance(cid, int) else None
+        if score < score_threshold:
+            below += 1
+        elif category is None:
+            outside[entry.get("category_name") or f"category_id {cid}"] += 1
+        else:
+            detections.append(_parse_entry(entry, f"[{k}]", path, tuple(image_size), category))
+    if below or outside:
+        log.warning("%s: %d detections kept; skipped %d scoring below %.2f and %d of classes "
+                    "the method has no exemplars for (%s)", path, len(detections), below,
+                    score_threshold, sum(outside.values()),
+                    ", ".join(f"{n} x{c}" for n, c in sorted(outside.items())) or "none")
     if not detections:
-        log.info("%s: no detections for image %r above score %.2f", path, image_id,
+        log.info("%s: no detections for image %r scoring %.2f or more", path, image_id,
                  score_threshold)
     return detections
 

@@ -1,0 +1,99 @@
+"""The people of a prepared scene: a regressor's file (``--humans``) or, without one, the
+silhouette initialiser on the person detections."""
+
+from __future__ import annotations
+
+import json
+import logging
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from recon.errors import ReconError, input_error
+from recon.inputs.humans_json import FORMAT as HUMANS_FORMAT
+from recon.inputs.humans_json import HumanInit, read_humans
+from recon.scene import Camera
+
+log = logging.getLogger("recon.prepare")
+HUMANS_FORMATS = ("romp", "bev", "hmr2", "frankmocap", "eft", "multihmr-anny", "multihmr-smplx",
+                  "recon")
+
+
+def _infer_format(path: Path) -> str:
+    try:
+        doc = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        doc = None
+    if isinstance(doc, dict) and doc.get("format") == HUMANS_FORMAT:
+        return "recon"
+    raise input_error(path, "(format)", path.suffix or path.name,
+                      "a recon-humans/1 file, or name the regressor with --humans-format "
+                      + "|".join(HUMANS_FORMATS))
+
+
+def _read_recon(path: Path, camera: Camera) -> tuple[list[HumanInit], str]:
+    humans, header = read_humans(path)
+    size = header.get("image") or {}
+    if (size.get("width"), size.get("height")) != (camera.width, camera.height):
+        raise input_error(path, "image", size, f"width {camera.width} and height "
+                          f"{camera.height} (the photo, EXIF orientation applied)")
+    return humans, str(header.get("body_model") or "anny")
+
+
+def _read_regressor(path: Path, fmt: str, camera: Camera, smpl_model: Path | None
+                    ) -> tuple[list[HumanInit], str]:
+    try:
+        from recon.inputs.regressors import read_people
+    except ModuleNotFoundError as err:
+        if err.name not in ("recon.inputs.regressors",):
+            raise
+        raise ReconError(f"--humans-format {fmt}: this installation has no reader of "
+                         "regressor files (recon.inputs.regressors); convert the file to "
+                         "recon-humans/1 and pass --humans-format recon") from None
+    return read_people(path, fmt, camera, smpl_model=smpl_model, device="cpu")
+
+
+def read_people_file(path: Path, fmt: str | None, camera: Camera, smpl_model: Path | None
+                     ) -> tuple[list[HumanInit], str, dict[str, Any]]:
+    """The humans of a regressor's file, its body model name and what was read."""
+    if not path.exists():
+        raise ReconError(f"{path}: file not found; expected the regressor's output (--humans)")
+    if fmt is None:
+        fmt = _infer_format(path)
+    elif fmt not in HUMANS_FORMATS:
+        raise input_error("--humans-format", "format", fmt, "one of " + ", ".join(HUMANS_FORMATS))
+    if smpl_model is not None and fmt in ("recon", "multihmr-anny"):
+        raise input_error("--smpl-model", "smpl-model", str(smpl_model),
+                          f"no SMPL model with --humans-format {fmt} (it is not SMPL output)")
+    if fmt == "recon":
+        humans, body = _read_recon(path, camera)
+    else:
+        humans, body = _read_regressor(path, fmt, camera, smpl_model)
+    if not humans:
+        raise ReconError(f"{path}: no people in the {fmt} file; expected at least one (leave "
+                         "out --humans to initialise people from their masks)")
+    log.info("people: %d from %s (%s, body model %s)", len(humans), path.name, fmt, body)
+    return humans, body, {"source": fmt, "file": str(path.resolve()), "body_model": body,
+                          "count": len(humans)}
+
+
+def silhouette_people(people: list[tuple[np.ndarray, tuple, float]], camera: Camera
+                      ) -> tuple[list[HumanInit], str, dict[str, Any]]:
+    """anny fitted to each (mask, box, score) of a person detection."""
+    from recon.inputs.silhouette_init import WEAKEST_NOTE, fit_silhouette
+
+    humans: list[HumanInit] = []
+    if people:
+        from recon.bodies import load_body_model
+
+        model = load_body_model("anny", device="cpu")
+        for k, (mask, box, score) in enumerate(people):
+            humans.append(fit_silhouette(model, mask, box, camera, f"h{k}", score))
+    if humans:
+        log.warning("people: %d initialised by silhouette fitting (%s)", len(humans),
+                    WEAKEST_NOTE)
+    per_person = [{"id": h.id, **{k: h.extra[k] for k in ("preset", "silhouette_iou")}}
+                  for h in humans]
+    return humans, "anny", {"source": "silhouette", "quality": "weakest", "note": WEAKEST_NOTE,
+                            "body_model": "anny", "count": len(humans), "people": per_person}
