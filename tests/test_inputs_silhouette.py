@@ -32,8 +32,8 @@ def _drawn(model, preset: str, yaw_deg: float, translation) -> np.ndarray:
     verts = body.vertices[0].numpy() @ rotation(math.radians(yaw_deg), 0.0).T + translation
     uv = CAMERA.project(verts)
     mask = np.zeros((CAMERA.height, CAMERA.width), np.uint8)
-    cv2.fillPoly(mask, list(np.round(uv[model.faces.numpy()] * 8).astype(np.int32)), 1,
-                 shift=3)
+    for tri in np.round(uv[model.faces.numpy()] * 8).astype(np.int32):  # the faces' union
+        cv2.fillConvexPoly(mask, tri, 1, shift=3)
     return mask.astype(bool)
 
 
@@ -43,7 +43,7 @@ def test_recovers_preset_position_and_depth(model, preset, yaw, translation):
     mask = _drawn(model, preset, yaw, np.array(translation))
     human = fit_silhouette(model, mask, mask_bbox(mask), CAMERA, "h0", 0.9)
     assert human.extra["preset"] == preset and human.extra["init"] == "silhouette"
-    assert human.extra["silhouette_iou"] > 0.7
+    assert human.extra["silhouette_iou"] > 0.8
     assert abs(human.extra["yaw_deg"] - yaw) < 25
     t = np.array(human.camera.translation(CAMERA.f))
     assert t[2] == pytest.approx(translation[2], rel=0.1)

@@ -81,21 +81,27 @@ class _Silhouettes:
         self.target = cv2.resize(window, self.size, interpolation=cv2.INTER_AREA) > 0.5
         self.verts, self.faces = verts, faces  # (P, Vp, 3), (Fp, 3)
 
-    def project(self, preset: int, params) -> tuple[np.ndarray, float]:
-        """(Vp, 2) image pixels of the posed, rotated proxy and sigma."""
+    def project(self, preset: int, params) -> tuple[np.ndarray, np.ndarray]:
+        """(Vp, 2) image pixels of the posed, rotated proxy and its (Fp,) front faces."""
         log_s, u0, v0, yaw, roll = params
         x = self.verts[preset] @ rotation(yaw, roll).T  # (Vp, 3)
         sigma = math.exp(log_s)
-        return np.stack([sigma * x[:, 0] + u0, sigma * x[:, 1] + v0], axis=1), sigma
+        a, b, c = (x[self.faces[:, k]] for k in range(3))  # (Fp, 3) each
+        front = np.cross(b - a, c - a)[:, 2] < 0  # outward normals towards the camera (-z)
+        return np.stack([sigma * x[:, 0] + u0, sigma * x[:, 1] + v0], axis=1), front
 
     def iou(self, preset: int, params) -> float:
+        """IoU of the drawn silhouette with the mask. The front faces of a closed mesh cover
+        its whole silhouette, so only they are drawn, one by one (``cv2.fillPoly`` given
+        several polygons fills their overlaps by the even-odd rule, leaving holes)."""
         import cv2
 
-        uv, _ = self.project(preset, params)
+        uv, front = self.project(preset, params)
         grid = (uv - (self.wx0, self.wy0)) * self.scale * 8.0  # 3 bits of sub-pixel shift
-        tris = np.round(grid[self.faces]).astype(np.int32)  # (Fp, 3, 2)
+        tris = np.round(grid[self.faces[front]]).astype(np.int32)  # (Ff, 3, 2)
         drawn = np.zeros(self.size[::-1], np.uint8)
-        cv2.fillPoly(drawn, list(tris), 1, lineType=cv2.LINE_8, shift=3)
+        for tri in tris:
+            cv2.fillConvexPoly(drawn, tri, 1, lineType=cv2.LINE_8, shift=3)
         drawn = drawn.astype(bool)
         union = (drawn | self.target).sum()
         return float((drawn & self.target).sum() / union) if union else 0.0
