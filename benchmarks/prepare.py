@@ -56,14 +56,17 @@ def main() -> None:
         photo = make_photo(work)
         boxes = work / "boxes.json"
         boxes.write_text(json.dumps(BOXES))
-        times = []
+        times, cpu = [], []
         for k in range(args.repeats):
             out = work / f"scene{k}"
+            before = resource.getrusage(resource.RUSAGE_CHILDREN)
             start = time.perf_counter()
             done = subprocess.run([str(BIN / "recon-prepare"), str(photo), "--out", str(out),
                                    "--boxes", str(boxes), "-q"], capture_output=True,
                                   text=True, env=os.environ)
             times.append(time.perf_counter() - start)
+            after = resource.getrusage(resource.RUSAGE_CHILDREN)
+            cpu.append(after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime)
             if done.returncode != 0:
                 raise SystemExit(done.stderr)
         peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0
@@ -72,6 +75,8 @@ def main() -> None:
         print(f"recon-prepare 640x480, 4 boxes, no regressor file ({args.repeats} runs)")
         print(f"  wall time: median {statistics.median(times):.2f} s, "
               f"min {min(times):.2f} s, max {max(times):.2f} s")
+        print(f"  CPU time:  median {statistics.median(cpu):.2f} s (user + sys; the wall time "
+              f"on an idle machine; load average now {os.getloadavg()[0]:.1f})")
         print(f"  peak RSS:  {peak:.0f} MB")
         print(f"  people fitted: {len(ious)} (silhouette IoU {', '.join(f'{v:.2f}' for v in ious)})"
               f"; masks by GrabCut: {record['detections']['masks_from_grabcut']}")

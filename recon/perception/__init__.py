@@ -4,9 +4,11 @@ inpainting, re-detection, and the masks the object fitter uses.
 Detectors
     `Detector` is a protocol: ``detect(image (H, W, 3) uint8 RGB) -> list[Detection]`` with
     ``Detection(category, score, bbox=(x0, y0, x1, y1), mask=(H, W) bool)``; ``category`` is
-    ``"person"`` or one of ``recon.categories.OBJECT_CATEGORIES``. Two implementations ship:
-    `ColourKeySegmenter` (classical HSV colour keying for the synthetic benchmark's palette)
-    and `CocoResultsDetector` / `load_coco_detections` (precomputed COCO results JSON).
+    ``"person"`` or one of ``recon.categories.OBJECT_CATEGORIES``. Three implementations ship:
+    `ColourKeySegmenter` (classical HSV colour keying for the synthetic benchmark's palette),
+    `CocoResultsDetector` / `load_coco_detections` (precomputed COCO results JSON) and
+    `BoxPromptedSegmenter` (GrabCut seeded by boxes and optionally prior masks: one mask per
+    box, no weights; `recon.perception.box_prompted`).
 
 Plugging in a learned detector (Mask R-CNN, PointRend, ...)
     Either implement the protocol: a class with ``detect(image)`` that runs the model on the
@@ -31,6 +33,7 @@ Refinement
     ``recon.losses.silhouette.edge_distance_transform``.
 """
 
+from recon.perception.box_prompted import BoxPrompt, BoxPromptedSegmenter
 from recon.perception.coco import CocoResultsDetector, load_coco_detections, save_coco_detections
 from recon.perception.colour_key import ColourKeySegmenter, ColourKeySettings
 from recon.perception.detection import Detection, Detector
@@ -50,7 +53,8 @@ from recon.perception.refine import (
 )
 
 __all__ = [
-    "BiharmonicInpainter", "CocoResultsDetector", "ColourKeySegmenter", "ColourKeySettings",
+    "BiharmonicInpainter", "BoxPrompt", "BoxPromptedSegmenter", "CocoResultsDetector",
+    "ColourKeySegmenter", "ColourKeySettings",
     "Detection", "Detector", "Inpainter", "ObjectRefinement", "OpenCVInpainter",
     "SubsetRefinement", "box_iou", "find_occluders",
     "load_coco_detections", "make_inpainter", "no_occlusion_indicator", "occluder_subsets",
