@@ -85,30 +85,10 @@ def stage_settings(cfg) -> StageSettings:
                          bool(m.joint.enabled), joint, occlusion)
 
 
-def min_score(folder, cfg) -> float:
-    """``data.min_score``, else the scene's own (``prepare.json``'s ``min_score``, what
-    recon-prepare was given), else ``DEFAULT_MIN_SCORE``."""
-    import json
-
-    from recon.config import DEFAULT_MIN_SCORE
-
-    if cfg.data.get("min_score") is not None:
-        return float(cfg.data.min_score)
-    record = folder / "prepare.json"
-    if record.is_file():
-        try:
-            value = json.loads(record.read_text()).get("min_score")
-        except (json.JSONDecodeError, AttributeError, UnicodeDecodeError):
-            raise ReconError(f"{record}: not a valid recon-prepare record (JSON object)") \
-                from None
-        if isinstance(value, int | float) and 0.0 <= value <= 1.0:
-            return float(value)
-    return DEFAULT_MIN_SCORE
-
-
 def detect(inp, cfg) -> list:
     """The scene's detections: the colour-key segmenter or a COCO results file (those
-    scoring below `min_score` and of other classes skipped, and counted in the log)."""
+    scoring below the threshold and of other classes skipped, and counted in the log)."""
+    from recon.inputs.prepare_record import scene_min_score
     from recon.perception import ColourKeySegmenter, load_coco_detections
 
     if cfg.data.detector == "coco":
@@ -117,7 +97,8 @@ def detect(inp, cfg) -> list:
             raise ReconError(f"{path}: file not found; data.detector=coco reads each scene's "
                              f"{cfg.data.detections} (recon-prepare writes it)")
         return load_coco_detections(path, inp.image.shape[:2],
-                                    score_threshold=min_score(inp.folder, cfg))
+                                    score_threshold=scene_min_score(
+                                        inp.folder, cfg.data.get("min_score")))
     return ColourKeySegmenter().detect(inp.image)
 
 

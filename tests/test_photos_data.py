@@ -14,10 +14,11 @@ from recon.errors import ReconError
 from recon.harness.scenes import find_scenes
 from recon.inputs.camera_json import write_camera
 from recon.inputs.humans_json import write_humans
+from recon.inputs.prepare_record import scene_min_score
 from recon.perception.coco import save_coco_detections
 from recon.perception.detection import Detection
 from recon.pipeline import load_scene_input
-from recon.pipeline_parts import detect, min_score
+from recon.pipeline_parts import detect
 from recon.scene import Camera
 
 H, W = 48, 64
@@ -78,9 +79,9 @@ def test_a_scene_without_humans_json_is_found_and_its_error_names_recon_prepare(
 def test_threshold_from_the_config_else_prepare_json_else_the_default(tmp_path):
     own = _scene(tmp_path / "own", record={"format": "recon-prepare/1", "min_score": 0.3})
     plain = _scene(tmp_path / "plain")
-    assert min_score(own, _cfg()) == 0.3
-    assert min_score(plain, _cfg()) == DEFAULT_MIN_SCORE
-    assert min_score(own, _cfg("data.min_score=0.7")) == 0.7
+    assert scene_min_score(own, _cfg().data.min_score) == 0.3
+    assert scene_min_score(plain, _cfg().data.min_score) == DEFAULT_MIN_SCORE
+    assert scene_min_score(own, _cfg("data.min_score=0.7").data.min_score) == 0.7
 
 
 def test_detect_skips_and_counts_low_scores_and_other_classes(tmp_path, caplog):

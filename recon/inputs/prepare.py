@@ -30,9 +30,9 @@ from recon.errors import ReconError, input_error
 from recon.inputs.boxes import read_boxes
 from recon.inputs.detections import UNLABELLED_FORMATS, RawDetection, read_detections
 from recon.inputs.photo import Photo, load_photo
+from recon.inputs.prepare_record import FORMAT
 
 log = logging.getLogger("recon.prepare")
-FORMAT = "recon-prepare/1"
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
