@@ -124,8 +124,9 @@ def _segment(photo: Photo, found: list[RawDetection], boxes: list, min_score: fl
                "ignored_below_min_score": below, "ignored_outside_categories": dict(outside),
                "masks_from_grabcut": len(todo)}
     log.info("detections: %d read, %d used; ignored: %d below min score %.2f, %d of other "
-             "classes %s; %d masks by GrabCut from boxes", len(found), len(used), below,
-             min_score, sum(outside.values()), dict(outside) or "", len(todo))
+             "classes (%s); %d masks by GrabCut from boxes", len(found), len(used), below,
+             min_score, sum(outside.values()),
+             ", ".join(f"{n} x{c}" for n, c in sorted(outside.items())) or "none", len(todo))
     if not used:
         raise ReconError(f"nothing to reconstruct: none of the {len(found)} detections is a "
                          f"person or one of the 8 object categories scoring >= {min_score}")
