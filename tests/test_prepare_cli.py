@@ -168,6 +168,10 @@ def test_empty_nan_and_unusable_inputs(tmp_path, capsys):
     _fails(tmp_path, capsys, [], "give --detections FILE")
     _fails(tmp_path, capsys, ["--detections", str(_coco(tmp_path))], "--coco-ids 90")
     _fails(tmp_path, capsys, ["--boxes", str(_boxes(tmp_path)), "--focal", "nan"], "focal")
+    outside = [{"name": "person", "class": 0, "confidence": 0.9,
+                "box": {"x1": 400, "y1": 10, "x2": 450, "y2": 90}}]  # right of the photo
+    _fails(tmp_path, capsys, ["--detections", str(_json(tmp_path / "y.json", outside))],
+           "a box overlapping the 320x240 photo")
 
 
 def test_regressor_formats_fail_cleanly_on_a_file_that_is_not_theirs(tmp_path, capsys):

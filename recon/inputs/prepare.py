@@ -110,7 +110,13 @@ def _segment(photo: Photo, found: list[RawDetection], boxes: list, min_score: fl
     found = found + [RawDetection(b.name, b.score, b.bbox, None, f"boxes[{k}]")
                      for k, b in enumerate(boxes)]
     used = [k for k, d in enumerate(found) if d.category is not None and d.score >= min_score]
-    todo = [k for k in used if found[k].mask is None]
+    todo = [k for k in used if found[k].mask is None or not found[k].mask.any()]
+    h, w = photo.image.shape[:2]
+    for k in todo:
+        x0, y0, x1, y1 = found[k].bbox
+        if min(x1, w) - max(x0, 0) < 1 or min(y1, h) - max(y0, 0) < 1:
+            raise input_error(found[k].source, "bbox", list(found[k].bbox),
+                              f"a box overlapping the {w}x{h} photo")
     if todo:
         prompts = [BoxPrompt(found[k].category, found[k].bbox, None, found[k].score)
                    for k in todo]

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import logging
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -13,7 +14,7 @@ import numpy as np
 from recon.errors import ReconError, input_error
 from recon.inputs.humans_json import FORMAT as HUMANS_FORMAT
 from recon.inputs.humans_json import HumanInit, read_humans
-from recon.scene import Camera
+from recon.scene import Camera, mask_bbox
 
 log = logging.getLogger("recon.prepare")
 HUMANS_FORMATS = ("romp", "bev", "hmr2", "frankmocap", "eft", "multihmr-anny", "multihmr-smplx",
@@ -89,7 +90,10 @@ def silhouette_people(people: list[tuple[np.ndarray, tuple, float]], camera: Cam
 
         model = load_body_model("anny", device="cpu")
         for k, (mask, box, score) in enumerate(people):
-            humans.append(fit_silhouette(model, mask, box, camera, f"h{k}", score))
+            # fitted in the mask's own box; the detection's box stays (it matches the person
+            # to the detection in the run)
+            fit = fit_silhouette(model, mask, mask_bbox(mask), camera, f"h{k}", score)
+            humans.append(replace(fit, bbox=tuple(float(v) for v in box)))
     if humans:
         log.warning("people: %d initialised by silhouette fitting (%s)", len(humans),
                     WEAKEST_NOTE)
