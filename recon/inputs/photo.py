@@ -122,7 +122,8 @@ def load_photo(path: str | Path, focal: float | None = None) -> Photo:
             stored = img.size
             oriented = ImageOps.exif_transpose(img)
             image = _to_rgb(oriented, path)
-    except (UnidentifiedImageError, OSError, SyntaxError, ValueError) as err:
+    except (UnidentifiedImageError, Image.DecompressionBombError, OSError, SyntaxError,
+            ValueError) as err:
         raise input_error(path, "image", path.name, f"a readable JPEG or PNG image ({err})") \
             from None
     height, width = image.shape[:2]

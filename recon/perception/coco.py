@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from recon.categories import CATEGORIES, COCO_PERSON_ID, PERSON, coco_id_to_category
+from recon.config import DEFAULT_MIN_SCORE
 from recon.errors import ReconError, input_error
 from recon.perception.detection import Detection, check_rgb_image
 from recon.scene import decode_mask, encode_mask
@@ -84,7 +85,7 @@ def _parse_entry(entry: dict[str, Any], where: str, path: Path,
 
 def load_coco_detections(path: str | Path, image_size: tuple[int, int],
                          image_id: int | str | None = None,
-                         score_threshold: float = 0.5) -> list[Detection]:
+                         score_threshold: float = DEFAULT_MIN_SCORE) -> list[Detection]:
     """Read the detections of one image from a COCO results JSON file.
 
     ``image_size`` is (H, W) of the image the masks must match. ``image_id`` selects the
@@ -148,7 +149,7 @@ class CocoResultsDetector:
     """
 
     def __init__(self, path: str | Path, image_id: int | str | None = None,
-                 score_threshold: float = 0.5):
+                 score_threshold: float = DEFAULT_MIN_SCORE):
         self.path = Path(path)
         self.image_id = image_id
         self.score_threshold = score_threshold
