@@ -62,3 +62,35 @@ def test_a_person_cut_by_the_border_is_fitted_by_what_is_in_view(model, tmp_path
     write_humans(tmp_path / "humans.json", [human], CAMERA.width, CAMERA.height)
     back, _ = read_humans(tmp_path / "humans.json")  # a valid recon-humans/1 entry
     assert back[0].camera.sigma == pytest.approx(human.camera.sigma, rel=1e-5)
+
+
+def test_the_drawn_silhouette_is_the_union_of_all_faces(model):
+    """The fast drawing (front faces, one by one) against a naive point-in-triangle test of
+    every face at every pixel centre: the same pixels up to a one-pixel rim (OpenCV fills
+    the pixels a triangle's edge touches)."""
+    from recon.inputs.silhouette_init import SilhouetteSettings, _Silhouettes
+
+    with torch.no_grad():
+        pose = model.pose_from_dict(pose_preset("riding"))  # folded: faces overlap a lot
+        verts = model.articulate(BodyParams(pose=pose), full=False).proxy_vertices.numpy()
+    faces = model.proxy_faces.numpy()
+    box = (100.0, 50.0, 300.0, 450.0)
+    sil = _Silhouettes(verts.astype(np.float64), faces, np.zeros((480, 640), bool), box,
+                       SilhouetteSettings(work_side=96))
+    params = (math.log(300.0), 200.0, 250.0, math.radians(30), 0.1)
+    fast = sil.draw(0, params)
+    uv, _ = sil.project(0, params)
+    grid = (uv - (sil.wx0, sil.wy0)) * sil.scale  # (Vp, 2) grid pixels
+    ys, xs = np.mgrid[: fast.shape[0], : fast.shape[1]]
+    centres = np.stack([xs.ravel(), ys.ravel()], axis=1).astype(np.float64)  # (P, 2)
+    naive = np.zeros(len(centres), bool)
+    for a, b, c in grid[faces]:  # every face, front or back
+        d1 = (b[0] - a[0]) * (centres[:, 1] - a[1]) - (b[1] - a[1]) * (centres[:, 0] - a[0])
+        d2 = (c[0] - b[0]) * (centres[:, 1] - b[1]) - (c[1] - b[1]) * (centres[:, 0] - b[0])
+        d3 = (a[0] - c[0]) * (centres[:, 1] - c[1]) - (a[1] - c[1]) * (centres[:, 0] - c[0])
+        naive |= ((d1 >= 0) & (d2 >= 0) & (d3 >= 0)) | ((d1 <= 0) & (d2 <= 0) & (d3 <= 0))
+    naive = naive.reshape(fast.shape)
+    assert naive.sum() > 500
+    assert (naive & ~fast).sum() <= 0.005 * naive.sum()  # no holes
+    rim = cv2.dilate(naive.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
+    assert (fast & ~rim).sum() < 0.01 * fast.sum()  # nothing beyond a one-pixel rim

@@ -90,10 +90,10 @@ class _Silhouettes:
         front = np.cross(b - a, c - a)[:, 2] < 0  # outward normals towards the camera (-z)
         return np.stack([sigma * x[:, 0] + u0, sigma * x[:, 1] + v0], axis=1), front
 
-    def iou(self, preset: int, params) -> float:
-        """IoU of the drawn silhouette with the mask. The front faces of a closed mesh cover
-        its whole silhouette, so only they are drawn, one by one (``cv2.fillPoly`` given
-        several polygons fills their overlaps by the even-odd rule, leaving holes)."""
+    def draw(self, preset: int, params) -> np.ndarray:
+        """(h, w) bool silhouette on the comparison grid. The front faces of a closed mesh
+        cover its whole silhouette, so only they are drawn, one by one (``cv2.fillPoly``
+        given several polygons fills their overlaps by the even-odd rule, leaving holes)."""
         import cv2
 
         uv, front = self.project(preset, params)
@@ -102,7 +102,10 @@ class _Silhouettes:
         drawn = np.zeros(self.size[::-1], np.uint8)
         for tri in tris:
             cv2.fillConvexPoly(drawn, tri, 1, lineType=cv2.LINE_8, shift=3)
-        drawn = drawn.astype(bool)
+        return drawn.astype(bool)
+
+    def iou(self, preset: int, params) -> float:
+        drawn = self.draw(preset, params)
         union = (drawn | self.target).sum()
         return float((drawn & self.target).sum() / union) if union else 0.0
 
