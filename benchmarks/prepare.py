@@ -75,8 +75,8 @@ def main() -> None:
         print(f"recon-prepare 640x480, 4 boxes, no regressor file ({args.repeats} runs)")
         print(f"  wall time: median {statistics.median(times):.2f} s, "
               f"min {min(times):.2f} s, max {max(times):.2f} s")
-        print(f"  CPU time:  median {statistics.median(cpu):.2f} s (user + sys; the wall time "
-              f"on an idle machine; load average now {os.getloadavg()[0]:.1f})")
+        print(f"  CPU time:  median {statistics.median(cpu):.2f} s (user + sys; about the wall "
+              f"time on an idle machine; load average now {os.getloadavg()[0]:.1f})")
         print(f"  peak RSS:  {peak:.0f} MB")
         print(f"  people fitted: {len(ious)} (silhouette IoU {', '.join(f'{v:.2f}' for v in ious)})"
               f"; masks by GrabCut: {record['detections']['masks_from_grabcut']}")
