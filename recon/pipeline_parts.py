@@ -91,12 +91,19 @@ def stage_settings(cfg) -> StageSettings:
 
 
 def detect(inp, cfg) -> list:
-    """The scene's detections: the colour-key segmenter or a COCO results file."""
+    """The scene's detections: the colour-key segmenter or a COCO results file (those
+    scoring below the threshold and of other classes skipped, and counted in the log)."""
+    from recon.inputs.prepare_record import scene_min_score
     from recon.perception import ColourKeySegmenter, load_coco_detections
 
     if cfg.data.detector == "coco":
         path = inp.folder / cfg.data.detections
-        return load_coco_detections(path, inp.image.shape[:2])
+        if not path.is_file():
+            raise ReconError(f"{path}: file not found; data.detector=coco reads each scene's "
+                             f"{cfg.data.detections} (recon-prepare writes it)")
+        return load_coco_detections(path, inp.image.shape[:2],
+                                    score_threshold=scene_min_score(
+                                        inp.folder, cfg.data.get("min_score")))
     return ColourKeySegmenter().detect(inp.image)
 
 
