@@ -55,6 +55,8 @@ class Job:
     versions: dict[str, str | None] = field(default_factory=dict)
     started: str | None = None
     finished: str | None = None
+    group: str | None = None  # the ablation's group (``ablation.group``: paper | extra)
+    data_root: Path | None = None  # where the job's scene folders (and their gt/) are
 
     @property
     def label(self) -> str:
@@ -82,6 +84,7 @@ class SweepTable:
     failed: tuple[FailedJob, ...]
     problems: tuple[str, ...]  # missing or corrupt files, each naming its path
     commands: tuple[str, ...]  # the recon-run command line(s) that made the sweep
+    kinds: dict[str, str] = field(default_factory=dict)  # scene -> kind (gt meta "kind")
 
     def job(self, name: str) -> Job:
         for job in self.jobs:
@@ -120,7 +123,7 @@ def load_sweep(path: str | Path) -> SweepTable:
     failed = tuple(FailedJob(j.name, j.error or f"did not finish (status.json says "
                              f"'{j.status}')") for j in jobs if not j.usable)
     return SweepTable(root, table, tuple(jobs), failed, tuple(problems),
-                      sweep_commands(root, jobs, problems))
+                      sweep_commands(root, jobs, problems), scene_kinds(jobs, table))
 
 
 def read_job(folder: Path, problems: list[str]) -> Job:
@@ -138,13 +141,49 @@ def read_job(folder: Path, problems: list[str]) -> Job:
     if tau is None and status is not None:
         tau = _number(status.iou_threshold)
     seed = _number(_dig(config, "optim.seed"))
+    group = _dig(config, "ablation.group")
+    extra = {"group": None if group is None else str(group),
+             "data_root": _data_root(config)}
     if status is None:
         return Job(name, folder, "unknown", method, ablation, tau,
-                   None if seed is None else int(seed), overrides=overrides)
+                   None if seed is None else int(seed), overrides=overrides, **extra)
     return Job(name, folder, status.status, method, ablation, tau,
                None if seed is None else int(seed), status.error, status.seconds,
                status.scenes, status.overrides or overrides, status.code_version,
-               dict(status.versions), status.started, status.finished)
+               dict(status.versions), status.started, status.finished, **extra)
+
+
+def _data_root(config: dict) -> Path | None:
+    """``data.root`` of a resolved config; the built-in suite's folder when it is null (only
+    when that folder exists: reading a sweep never generates a suite)."""
+    if not config:
+        return None
+    root = _dig(config, "data.root")
+    if root is None:
+        from recon.data.suite import suite_root
+
+        folder = suite_root(_dig(config, "cache.dir"))
+        return folder if folder.is_dir() else None
+    return Path(str(root)).expanduser()
+
+
+def scene_kinds(jobs: list[Job], table: pd.DataFrame) -> dict[str, str]:
+    """Scene -> kind (``meta.kind`` of the ground truth's scene.json: hh, ho, mixed,
+    occluded) for the scenes whose ground truth can be found; the others have none."""
+    scenes = {s.name for j in jobs for s in j.scenes} | set(table["scene"])
+    roots = list(dict.fromkeys(j.data_root for j in jobs if j.data_root is not None))
+    kinds: dict[str, str] = {}
+    for scene in sorted(scenes):
+        for root in roots:
+            path = root / str(scene) / "gt" / "scene.json"
+            try:
+                kind = json.loads(path.read_text()).get("meta", {}).get("kind")
+            except (OSError, ValueError, AttributeError):
+                continue
+            if kind:
+                kinds[str(scene)] = str(kind)
+                break
+    return kinds
 
 
 def _read_status(path: Path, problems: list[str]) -> JobStatus | None:
@@ -223,7 +262,14 @@ def _job_rows(job: Job, problems: list[str]) -> pd.DataFrame:
 
 
 def sweep_commands(root: Path, jobs: list[Job], problems: list[str]) -> tuple[str, ...]:
-    """``recon-run -m ...`` from Hydra's multirun.yaml, else each job's own overrides."""
+    """Every ``recon-run`` command that made the sweep's jobs.
+
+    Hydra's multirun.yaml holds only the last ``-m`` sweep written into the folder; the jobs
+    it does not cover (earlier sweeps into the same folder) are grouped by their own saved
+    overrides into as few ``-m`` commands as reproduce exactly those jobs.
+    """
+    commands: list[str] = []
+    left = list(jobs)
     multirun = root / MULTIRUN_FILE
     if multirun.is_file():
         doc = _read_yaml(multirun, problems, required=True)
@@ -231,13 +277,58 @@ def sweep_commands(root: Path, jobs: list[Job], problems: list[str]) -> tuple[st
         extra = _dig(doc, "hydra.overrides.hydra") if isinstance(doc, dict) else None
         if isinstance(task, list):
             hydra = [str(o) for o in extra or [] if str(o) != "hydra.mode=MULTIRUN"]
-            return (command_line(["-m", *hydra, *map(str, task)]),)
-        problems.append(f"{multirun}: field 'hydra.overrides.task' is missing; expected "
-                        "Hydra's list of sweep overrides")
-    seen: dict[str, None] = {}
+            commands.append(command_line(["-m", *hydra, *map(str, task)]))
+            left = [j for j in jobs if not _covered(j.overrides, [str(t) for t in task])]
+        else:
+            problems.append(f"{multirun}: field 'hydra.overrides.task' is missing; expected "
+                            "Hydra's list of sweep overrides")
+    return tuple(dict.fromkeys(commands + _grouped_commands(left)))
+
+
+def _split(override: str) -> tuple[str, str]:
+    key, _, value = override.partition("=")
+    return key, value
+
+
+def _covered(job_overrides: tuple[str, ...], sweep: list[str]) -> bool:
+    """Whether a job with these overrides is one of the jobs of the ``-m`` sweep ``sweep``."""
+    if not job_overrides:
+        return False
+    choices = {}
+    for o in sweep:
+        key, value = _split(o)
+        choices[key] = None if value.startswith("glob(") else _values(value)
+    mine = dict(_split(o) for o in job_overrides)
+    if set(mine) != set(choices):
+        return False
+    return all(choices[k] is None or v in choices[k] for k, v in mine.items())
+
+
+def _values(value: str) -> list[str]:
+    """The values of a sweep override ``a,b,c`` (Hydra's choice sweep, brackets kept)."""
+    if value.startswith(("[", "{")) or "," not in value:
+        return [value]
+    return value.split(",")
+
+
+def _grouped_commands(jobs: list[Job]) -> list[str]:
+    """Jobs with the same override keys -> one ``-m`` command when their values form a full
+    product (so the command makes exactly them), else one command per job."""
+    groups: dict[tuple[str, ...], list[dict[str, str]]] = {}
     for job in jobs:
-        seen.setdefault(command_line(list(job.overrides)), None)
-    return tuple(seen)
+        if job.overrides:
+            pairs = dict(_split(o) for o in job.overrides)
+            groups.setdefault(tuple(pairs), []).append(pairs)
+    out = []
+    for keys, members in groups.items():
+        values = {k: list(dict.fromkeys(m[k] for m in members)) for k in keys}
+        unique = {tuple(m[k] for k in keys) for m in members}
+        if math.prod(len(v) for v in values.values()) == len(unique) and len(unique) > 1 \
+                and not any("," in v for vs in values.values() for v in vs):
+            out.append(command_line(["-m", *[f"{k}={','.join(values[k])}" for k in keys]]))
+        else:
+            out += [command_line(["-m", *[f"{k}={m[k]}" for k in keys]]) for m in members]
+    return out
 
 
 def command_line(args: list[str]) -> str:

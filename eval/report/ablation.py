@@ -1,29 +1,32 @@
 """Table 3: each ablation against ``full`` (same method, τ and seed): paired metric deltas and
-an AUTOMATIC forced-choice score from the proxy judge of :mod:`eval.forced_choice`.
+an AUTOMATIC forced-choice score from the proxy judge (:mod:`eval.report.judge`).
 
-Per scene both jobs reconstructed, one trial shows ``full`` and the ablation on sides drawn
-by a seeded generator; the proxy judge picks the side with the lower mean of the basis
-metrics. The score for ``full`` = 100 (wins + ties/2) / n with Wilson's 95 % interval.
+Ablations come in two blocks: the paper's (:data:`PAPER_ABLATIONS`) and extras. A job's block
+is the ``ablation.group`` of its resolved config (``paper`` | ``extra``) when it has one, else
+whether its name is in :data:`PAPER_ABLATIONS` — the one list of the paper's ablations.
 """
 
 from __future__ import annotations
 
-import math
 import random
 from dataclasses import dataclass
 
 from eval.aggregate import Job, SweepTable
-from eval.forced_choice import Comparison, ProxyTrial, Response, proxy_judge, tally
-from eval.metrics import E_METRICS
-from eval.report.stats import NOT_AVAILABLE, Summary, number, summarise
-from eval.report.tables import TABLE_METRICS, UNITS, job_metrics, metric_values, usable_jobs
-from recon.errors import input_error
+from eval.forced_choice import Comparison, Response
+from eval.report.judge import AUTO, check_basis, delta_values, judge_note, judge_pair, judged_cells
+from eval.report.stats import NOT_AVAILABLE, Summary, interval, number, summarise
+from eval.report.tables import TABLE_METRICS, UNITS, usable_jobs
 
 REFERENCE = "full"
-BASES: dict[str, tuple[str, ...]] = {
-    "E-metrics": E_METRICS,  # all in %, so their mean is meaningful
-    "ground-truth": ("trans_err_m", "v2v_err_m"),  # both in metres
-}
+PAPER_ABLATIONS = ("no_collision", "no_depth", "no_interaction", "no_occ_sil", "no_inpaint")
+GROUPS = (("paper", "the paper's ablations"), ("extra", "extra ablations"))
+
+
+def ablation_group(job: Job) -> str:
+    """``paper`` or ``extra``: the config's ``ablation.group``, else by name."""
+    if job.group in ("paper", "extra"):
+        return str(job.group)
+    return "paper" if job.ablation in PAPER_ABLATIONS else "extra"
 
 
 @dataclass(frozen=True)
@@ -33,19 +36,19 @@ class AblationRow:
     method: str | None
     tau: float | None
     ablation: str
+    group: str
     reference_job: str
     job: str
     deltas: dict[str, Summary]  # metric -> paired (ablation - full) over common scenes
-    comparison: Comparison | None  # None when no scene could be judged
+    comparisons: dict[str, Comparison]  # judge basis -> tally
     responses: tuple[Response, ...]
     skipped: tuple[str, ...]
 
 
-def ablation_rows(sweep: SweepTable, basis: str = "E-metrics", seed: int = 0
+def ablation_rows(sweep: SweepTable, basis: str = AUTO, seed: int = 0
                   ) -> tuple[list[AblationRow], list[str]]:
     """Rows of Table 3 and notes on jobs without a ``full`` reference."""
-    if basis not in BASES:
-        raise input_error("report options", "judge_basis", basis, f"one of {sorted(BASES)}")
+    check_basis(basis)
     groups: dict[tuple, list[Job]] = {}
     for job in usable_jobs(sweep):
         groups.setdefault((job.method, job.tau, job.seed), []).append(job)
@@ -64,62 +67,57 @@ def ablation_rows(sweep: SweepTable, basis: str = "E-metrics", seed: int = 0
 
 
 def _row(sweep: SweepTable, ref: Job, job: Job, basis: str, rng: random.Random) -> AblationRow:
-    deltas = {}
-    for metric in TABLE_METRICS:
-        a, b = metric_values(sweep, ref.name, metric), metric_values(sweep, job.name, metric)
-        common = a.index.intersection(b.index)
-        deltas[metric] = summarise((b[common] - a[common]).to_numpy())
+    deltas = {m: summarise(delta_values(sweep, ref, job, m)) for m in TABLE_METRICS}
     ablation = str(job.ablation)
-    tables = {REFERENCE: job_metrics(sweep, ref.name), ablation: job_metrics(sweep, job.name)}
-    scenes = sorted(set(tables[REFERENCE]["scene"]) & set(tables[ablation]["scene"]))
     study = f"ablation:{job.method}:tau={job.tau}:seed={job.seed}"
-    trials = []
-    for scene in scenes:
-        sides = [REFERENCE, ablation]
-        rng.shuffle(sides)
-        trials.append(ProxyTrial(study, f"{ablation}:{scene}", scene, sides[0], sides[1]))
-    responses, skipped = proxy_judge(trials, tables, basis=basis, metric_names=BASES[basis])
-    result = tally(responses, reference=REFERENCE)
-    comparison = result.comparisons[0] if result.comparisons else None
-    return AblationRow(job.method, job.tau, ablation, ref.name, job.name, deltas, comparison,
-                       tuple(responses), tuple(skipped))
+    judged = judge_pair(sweep, ref, job, REFERENCE, ablation, study, basis, rng)
+    return AblationRow(job.method, job.tau, ablation, ablation_group(job), ref.name, job.name,
+                       deltas, judged.comparisons, judged.responses, judged.skipped)
 
 
-def _delta(summary: Summary) -> str:
+def delta_cell(summary: Summary) -> str:
     if not summary.available:
         return NOT_AVAILABLE
     sign = "+" if summary.mean > 0 else ""
-    spread = "" if math.isnan(summary.half_width) else f" ± {number(summary.half_width, 2)}"
+    spread = f" {interval(summary)}" if summary.has_interval else ""
     return f"{sign}{number(summary.mean)}{spread} (n={summary.n})"
 
 
+def _block(rows: list[AblationRow]) -> list[str]:
+    heads = [f"Δ {m} ({UNITS[m]})" for m in TABLE_METRICS]
+    lines = ["| method | τ | ablation | " + " | ".join(heads) + " | judge | AUTOMATIC proxy "
+             f"score {REFERENCE} (%) | Wilson 95 % | n (W/T/L) | sign p |",
+             "|---|---:|---|" + "---:|" * len(heads) + "---|---:|---|---:|---:|"]
+    for r in rows:
+        deltas = " | ".join(delta_cell(r.deltas[m]) for m in TABLE_METRICS)
+        tau = NOT_AVAILABLE if r.tau is None else f"{r.tau:g}"
+        judges = sorted(r.comparisons) or [None]
+        for k, basis in enumerate(judges):
+            first = f"| {r.method} | {tau} | {r.ablation} | {deltas} |" if k == 0 else \
+                "| | | |" + " |" * len(heads)
+            judge = f"proxy:{basis}" if basis else NOT_AVAILABLE
+            c = r.comparisons.get(basis) if basis else None
+            lines.append(f"{first} {judge} | {judged_cells(c)} |")
+    return lines
+
+
 def ablation_table(rows: list[AblationRow], basis: str, seed: int) -> str:
-    """Markdown of Table 3 (metric deltas, then the automatic forced-choice columns)."""
+    """Markdown of Table 3: a block per group (paper, extra), then the notes."""
     if not rows:
         return f"No ablation job with a `{REFERENCE}` job of the same method, τ and seed.\n"
-    heads = [f"Δ {m} ({UNITS[m]})" for m in TABLE_METRICS]
-    lines = ["| method | τ | ablation | " + " | ".join(heads) + " | AUTOMATIC proxy score "
-             f"{REFERENCE} (%) | Wilson 95 % | n (W/T/L) | sign p |",
-             "|---|---:|---|" + "---:|" * len(heads) + "---:|---|---:|---:|"]
-    for r in rows:
-        deltas = " | ".join(_delta(r.deltas[m]) for m in TABLE_METRICS)
-        c = r.comparison
-        judged = (f"{c.score:.1f} | [{c.ci_low:.1f}, {c.ci_high:.1f}] | "
-                  f"{c.n} ({c.wins}/{c.ties}/{c.losses}) | {c.sign_p:.3g}") if c else \
-            f"{NOT_AVAILABLE} | {NOT_AVAILABLE} | 0 | {NOT_AVAILABLE}"
-        tau = NOT_AVAILABLE if r.tau is None else f"{r.tau:g}"
-        lines.append(f"| {r.method} | {tau} | {r.ablation} | {deltas} | {judged} |")
+    lines = []
+    for group, title in GROUPS:
+        members = [r for r in rows if r.group == group]
+        lines += [f"### Table 3{'a' if group == 'paper' else 'b'}: {title}", ""]
+        lines += _block(members) if members else [f"No {title} in this sweep."]
+        lines.append("")
     skipped = sum(len(r.skipped) for r in rows)
-    lines += ["", f"Δ = ablation − {REFERENCE}, paired over the scenes where both jobs have a "
-              "value: mean ± t-interval half-width (n = such scenes). For the error metrics a "
-              "positive Δ means the ablation is worse; for PCDR a negative Δ does.", "",
-              f"**AUTOMATIC forced choice (proxy judge, not people).** One trial per scene both "
-              f"jobs reconstructed; sides drawn with seed {seed}; the judge "
-              f"(`proxy:{basis}`) prefers the side with the lower mean of "
-              f"{', '.join(BASES[basis])}. Score for {REFERENCE} = 100 (wins + ties/2) / n "
-              "(50 = no preference), Wilson 95 % interval with ties as half a win, exact sign "
-              f"test with ties dropped. Trials the judge could not decide (no metric with values "
-              f"on both sides) are left out: {skipped}."]
+    lines += [f"Δ = ablation − {REFERENCE}, paired over the scenes where both jobs have a value: "
+              "mean [percentile bootstrap 95 % interval] (n = such scenes). For the error "
+              "metrics a positive Δ means the ablation is worse; for PCDR a negative Δ does. "
+              f"Blocks: `ablation.group` of the job's config, else the paper's list "
+              f"({', '.join(PAPER_ABLATIONS)}); anything else is an extra.", "",
+              judge_note(REFERENCE, seed, basis, skipped)]
     return "\n".join(lines) + "\n"
 
 

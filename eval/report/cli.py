@@ -12,8 +12,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from eval.report.ablation import BASES
 from eval.report.document import ReportOptions, write_report
+from eval.report.judge import AUTO, CHOICES
 from recon.errors import ReconError
 
 
@@ -21,17 +21,24 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="recon-report",
         description="Write a markdown report of a sweep (or one job folder): what was run, "
-                    "Table 1 (metrics per job), Table 3 (ablations against full, with an "
-                    "automatic proxy-judge forced choice), a τ plot, loss curves, "
-                    "init-vs-final pictures, timings and failed jobs.")
+                    "Table 1 (metrics per method, paired over common scenes, and per scene kind), "
+                    "Table 2 (ours against each baseline), Table 3 (ablations against full, "
+                    "paper and extra blocks), with automatic proxy-judge forced choices, a τ "
+                    "plot, loss curves, a gallery of the worst scenes, timings (cache hits "
+                    "marked) and failed jobs.")
     parser.add_argument("sweep", help="sweep folder (multirun/<name>) or one job folder")
     parser.add_argument("-o", "--output", help="report file, .md (default SWEEP/report.md)")
-    parser.add_argument("--pictures", type=int, default=3, metavar="N",
-                        help="scenes with init-vs-final pictures (default 3; 0 for none)")
+    parser.add_argument("--pictures", type=int, default=2, metavar="N",
+                        help="gallery: the N worst scenes per headline metric (default 2; 0 "
+                             "for none)")
     parser.add_argument("--picture-size", type=int, default=384, metavar="PX",
                         help="size in pixels of each rendered view (default 384)")
-    parser.add_argument("--judge", choices=sorted(BASES), default="E-metrics",
-                        help="what the proxy judge decides by (default E-metrics)")
+    parser.add_argument("--judge", choices=CHOICES, default=AUTO,
+                        help="what the proxy judge decides by (default auto: ground-truth "
+                             "errors on scenes with ground truth, E-metrics elsewhere)")
+    parser.add_argument("--study", action="append", default=[], metavar="STUDY",
+                        help="a recon-study folder whose people's answers go into Table 2 "
+                             "(repeatable)")
     parser.add_argument("--seed", type=int, default=0,
                         help="seed of the proxy-judge trials' side assignment (default 0)")
     return parser
@@ -43,7 +50,8 @@ def main(argv: list[str] | None = None) -> int:
         print("recon-report: error: --pictures must be >= 0 and --picture-size >= 8 "
               f"(got {args.pictures}, {args.picture_size})", file=sys.stderr)
         return 2
-    options = ReportOptions(args.pictures, args.picture_size, args.judge, args.seed)
+    options = ReportOptions(args.pictures, args.picture_size, args.judge, args.seed,
+                            tuple(args.study))
     try:
         report = write_report(args.sweep, args.output, options)
     except ReconError as err:

@@ -12,20 +12,23 @@ from urllib.parse import quote
 from eval.aggregate import Job, SweepTable, load_sweep
 from eval.forced_choice import write_responses
 from eval.metrics import METRIC_DESCRIPTIONS
-from eval.report import ablation, plots, tables
-from eval.report.pictures import picture_scenes, scene_pictures
+from eval.report import ablation, plots, tables, versus
+from eval.report.pictures import render_gallery, worst_scenes
+from eval.report.stats import number
 from recon.errors import ReconError
 
 DEFAULT_TAU = 0.3
 RESPONSES_FILE = "proxy_responses.csv"
+VERSUS_RESPONSES_FILE = "proxy_responses_versus.csv"
 
 
 @dataclass(frozen=True)
 class ReportOptions:
-    pictures: int = 3  # scenes with init-vs-final pictures (0: none)
+    pictures: int = 2  # worst scenes per headline metric in the gallery (0: none)
     picture_size: int = 384
-    judge_basis: str = "E-metrics"  # see eval.report.ablation.BASES
+    judge_basis: str = "auto"  # see eval.report.judge (auto: ground truth where it exists)
     seed: int = 0  # side assignment of the proxy-judge trials
+    studies: tuple[str, ...] = ()  # study folders whose people's answers go into Table 2
 
 
 @dataclass(frozen=True)
@@ -83,7 +86,9 @@ def header(sweep: SweepTable, generated: str) -> str:
              f"- seeds (optim.seed): {_joined({j.seed for j in jobs})}",
              f"- code version: {_joined({j.code_version for j in jobs})}", "",
              "Command line" + ("s" if len(sweep.commands) > 1 else "") +
-             " (from Hydra's saved overrides):", "", "```sh", *sweep.commands, "```", ""]
+             " that made these jobs (Hydra's multirun.yaml for the last sweep into the folder, "
+             "each job's saved overrides for the others):", "", "```sh", *sweep.commands,
+             "```", ""]
     versions: dict[str, set] = {}
     for j in jobs:
         for package, version in j.versions.items():
@@ -96,17 +101,33 @@ def header(sweep: SweepTable, generated: str) -> str:
     return "\n".join(lines)
 
 
+def _save_responses(responses, folder: Path, name: str, files: list[Path]) -> str:
+    if not responses:
+        return ""
+    path = write_responses(responses, _mkdir(folder) / name)
+    files.append(path)
+    return (f"The automatic judgements are saved as a responses file: "
+            f"`{_link(path, folder.parent)}` (raters `proxy:<basis>`).\n")
+
+
+def _versus_section(sweep: SweepTable, folder: Path, options: ReportOptions,
+                    files: list[Path]) -> str:
+    rows, notes = versus.versus_rows(sweep, options.judge_basis, options.seed)
+    text = ["## Table 2: `ours` against each baseline", "",
+            versus.versus_table(rows, options.judge_basis, options.seed),
+            _save_responses([r for row in rows for r in row.responses], folder,
+                            VERSUS_RESPONSES_FILE, files),
+            "### The user study", "", versus.study_section(options.studies)]
+    text += [f"- {n}" for n in notes]
+    return "\n".join(text) + "\n"
+
+
 def _ablation_section(sweep: SweepTable, folder: Path, options: ReportOptions,
                       files: list[Path]) -> str:
     rows, notes = ablation.ablation_rows(sweep, options.judge_basis, options.seed)
     text = ["## Table 3: ablations against `full`", "",
-            ablation.ablation_table(rows, options.judge_basis, options.seed)]
-    responses = ablation.all_responses(rows)
-    if responses:
-        path = write_responses(responses, _mkdir(folder) / RESPONSES_FILE)
-        files.append(path)
-        text += [f"The automatic judgements are saved as a responses file: "
-                 f"`{_link(path, folder.parent)}` (rater `proxy:{options.judge_basis}`).", ""]
+            ablation.ablation_table(rows, options.judge_basis, options.seed),
+            _save_responses(ablation.all_responses(rows), folder, RESPONSES_FILE, files)]
     text += [f"- {n}" for n in notes]
     return "\n".join(text) + "\n"
 
@@ -120,7 +141,8 @@ def _tau_section(sweep: SweepTable, folder: Path, files: list[Path]) -> str:
                 f"({taus}): no τ plot.\n")
     files.append(path)
     return (f"## τ sweep\n\n![metrics against τ]({_link(path, folder.parent)})\n\n"
-            "Mean over scenes ± the t 95 % CI half-width, per method / ablation; metrics "
+            "Mean over scenes ± half the bootstrap 95 % interval, per method / ablation; "
+            "metrics "
             f"without any value are not drawn (plotted: {', '.join(metrics)}).\n")
 
 
@@ -131,8 +153,10 @@ def _loss_section(job: Job | None, folder: Path, files: list[Path],
         return "\n".join(text + ["No job finished with results.", ""])
     histories = plots.read_stage_histories(job, problems)
     text += [f"From job `{job.name}` ({job.label}): each term averaged over the job's ok scenes "
-             "at each iteration (up to the fewest iterations any of them ran); log y axis, "
-             "values ≤ 0 not drawn.", ""]
+             "at each iteration (up to the fewest iterations any of them ran); one colour per "
+             "term (total in black); log y axis clipped 6 decades below the largest value "
+             "(points under it drawn on the floor as ▽, counted in the title); values ≤ 0 not "
+             "drawn.", ""]
     quiet = []
     for stage, records in histories.items():
         curves = plots.average_curves(stage, records)
@@ -155,20 +179,29 @@ def _loss_section(job: Job | None, folder: Path, files: list[Path],
     return "\n".join(text)
 
 
-def _picture_section(job: Job | None, folder: Path, options: ReportOptions,
+def _picture_section(sweep: SweepTable, job: Job | None, folder: Path, options: ReportOptions,
                      files: list[Path], problems: list[str]) -> str:
-    text = ["## Initialisation vs final", ""]
-    scenes = picture_scenes(job, options.pictures) if job is not None else []
-    if not scenes:
-        return "\n".join(text + ["No pictures (none asked for, or no scene with both "
-                                 "init/ and result/).", ""])
-    text += [f"Job `{job.name}` ({job.label}), the first {len(scenes)} ok scene(s) by name. "
-             "Top row: initialisation (before optimisation); bottom row: final result. Left: "
-             "overlay on the input image; right: side view.", ""]
-    for scene, path in scene_pictures(job, scenes, folder, "scene_", options.picture_size,
-                                      problems):
-        files.append(path)
-        text += [f"![{scene}: initialisation vs final]({_link(path, folder.parent)})", ""]
+    text = ["## Gallery: the worst scenes per headline metric", ""]
+    entries = worst_scenes(sweep, job, options.pictures) if job is not None else []
+    if not entries:
+        return "\n".join(text + ["No pictures (none asked for, or no scene with both init/ "
+                                 "and result/ and a headline metric).", ""])
+    rendered = render_gallery(job, entries, folder, options.picture_size, problems)
+    files += rendered.values()
+    text += [f"Job `{job.name}` ({job.label}): per headline metric the {options.pictures} "
+             "scene(s) with the worst value (highest error, lowest PCDR). Rows: initialisation, "
+             "final result, ground truth (when the scene has one); columns: overlay on the input "
+             "image, side view, top view. The side and top views of all rows share one 3D "
+             "framing (so positions and sizes compare across rows), with the camera (dark "
+             "pyramid) and the ground (slab under the lowest foot).", "",
+             "| metric | rank | scene | kind | value |", "|---|---:|---|---|---:|"]
+    text += [f"| {e.metric} | {e.rank} | {e.scene} | {sweep.kinds.get(e.scene, 'unknown')} | "
+             f"{number(e.value)} |" for e in entries]
+    text.append("")
+    for scene, path in rendered.items():
+        worst = ", ".join(f"worst {e.rank} by {e.metric}" for e in entries if e.scene == scene)
+        text += [f"### Scene {scene}", "", f"{worst}.", "",
+                 f"![{scene}: init, final and ground truth]({_link(path, folder.parent)})", ""]
     return "\n".join(text)
 
 
@@ -192,7 +225,8 @@ def write_report(sweep_path: str | Path, output: str | Path | None = None,
         raise ReconError(f"{output}: extension '{output.suffix}'; expected a .md file")
     folder = files_folder(output)
     if folder.is_dir():  # the report owns this folder: drop files from an earlier report
-        for old in [*folder.glob("*.png"), folder / RESPONSES_FILE]:
+        for old in [*folder.glob("*.png"), folder / RESPONSES_FILE,
+                    folder / VERSUS_RESPONSES_FILE]:
             old.unlink(missing_ok=True)
     _mkdir(folder)
     files: list[Path] = []
@@ -200,11 +234,13 @@ def write_report(sweep_path: str | Path, output: str | Path | None = None,
     job = representative_job(sweep)
     generated = datetime.now().astimezone().isoformat(timespec="seconds")
     parts = [header(sweep, generated),
-             "## Table 1: metrics per job\n\n" + tables.table1(sweep),
+             "## Table 1: metrics per method (paired)\n\n" + tables.table1(sweep),
+             "## Table 1 by scene kind\n\n" + tables.kind_blocks(sweep),
+             _versus_section(sweep, folder, options, files),
              _ablation_section(sweep, folder, options, files),
              _tau_section(sweep, folder, files),
              _loss_section(job, folder, files, problems),
-             _picture_section(job, folder, options, files, problems),
+             _picture_section(sweep, job, folder, options, files, problems),
              "## Timings\n\n" + tables.timing_tables(sweep),
              "## Failed jobs and problems\n\n" + tables.failure_section(sweep, problems),
              _definitions()]

@@ -1,61 +1,199 @@
-"""Initial-vs-final pictures: per scene one PNG, rows = initialisation and result, columns =
-the overlay on the input image and a side view (:func:`recon.render.scene_views`)."""
+"""Pictures of scenes for the report: a gallery of the worst scenes per headline metric, each
+a PNG with rows = initialisation, final result and ground truth, columns = the overlay on the
+input image, a side view and a top view.
+
+The side and top views of all rows share ONE 3D framing (fitted around every row's meshes,
+the camera and the ground), so init, final and ground truth can be compared by position and
+size. Each view draws the ground plane (a slab under the lowest human foot) and the input
+camera (a dark pyramid at the origin, opening along +z). Meshes are coloured by what they
+are — a grey initialisation, one colour per method, a ground-truth colour — at saturation
+:data:`SATURATION`, far from the synthetic images' palette (saturation 0.85) and background
+(at most 0.2), so a mesh never reads as a part of the image.
+"""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
-from eval.aggregate import Job
+import numpy as np
+
+from eval.aggregate import Job, SweepTable
 from eval.report.plots import new_figure, ok_scenes, safe_name, save_figure
+from eval.report.tables import HIGHER_IS_BETTER, metric_values
+from recon.categories import hsv_to_rgb
 from recon.errors import ReconError
 from recon.harness.layout import JobLayout
+from recon.scene import Scene
 from recon.scene_io import read_scene
 
-VIEWS = ("overlay", "side")
-STATES = (("init", "initialisation"), ("result", "final"))
+HEADLINE = ("v2v_err_m", "trans_err_m", "E_HO-depth", "E_H-depth", "E_HO-col", "E_H-col",
+            "PCDR")
+SATURATION = 0.5
+METHOD_HUES = {"ours": 215.0, "paper": 260.0, "phosa": 35.0, "independent": 185.0}
+OTHER_HUE = 300.0
+GT_HUE = 95.0
+INIT_GREY = (160, 160, 160)
+CAMERA_RGB = (40, 40, 40)
+GROUND_RGB = (205, 200, 190)
+VIEW_TITLES = {"overlay": "overlay on the input image",
+               "side": "side view: from the right, camera at LEFT",
+               "top": "top view: from above, camera at BOTTOM"}
 
 
-def picture_scenes(job: Job, limit: int) -> list[str]:
-    """The first ``limit`` ok scenes of ``job`` (by name) that have both folders."""
+def method_rgb(method: str | None, shade: int = 0) -> tuple[int, int, int]:
+    """The colour of a method's meshes (``shade`` alternates the value between instances)."""
+    hue = METHOD_HUES.get(str(method), OTHER_HUE)
+    return hsv_to_rgb(hue, SATURATION, 0.8 if shade % 2 == 0 else 0.62)
+
+
+def gt_rgb(shade: int = 0) -> tuple[int, int, int]:
+    return hsv_to_rgb(GT_HUE, SATURATION, 0.8 if shade % 2 == 0 else 0.62)
+
+
+@dataclass(frozen=True)
+class GalleryEntry:
+    metric: str
+    scene: str
+    value: float
+    rank: int  # 1 = the worst
+
+
+def worst_scenes(sweep: SweepTable, job: Job, per_metric: int,
+                 metrics: tuple[str, ...] = HEADLINE) -> list[GalleryEntry]:
+    """Per headline metric, the ``per_metric`` scenes of ``job`` with the worst value (highest
+    error, lowest PCDR) among its ok scenes that have init/ and result/."""
     layout = JobLayout(job.path)
-    have = [n for n in ok_scenes(job) if (layout.init(n) / "scene.json").is_file()
-            and (layout.result(n) / "scene.json").is_file()]
-    return have[:max(0, limit)]
+    have = {n for n in ok_scenes(job) if (layout.init(n) / "scene.json").is_file()
+            and (layout.result(n) / "scene.json").is_file()}
+    out = []
+    for metric in metrics:
+        values = metric_values(sweep, job.name, metric).dropna()
+        values = values[[s in have for s in values.index]]
+        if values.empty:
+            continue
+        order = values.sort_values(ascending=metric in HIGHER_IS_BETTER, kind="stable")
+        out += [GalleryEntry(metric, str(s), float(v), k + 1)
+                for k, (s, v) in enumerate(order.iloc[:max(0, per_metric)].items())]
+    return out
 
 
-def scene_picture(job: Job, scene: str, path: Path, size: int = 384) -> None:
-    """Render ``scene``'s init and result of ``job`` side by side into ``path``.
+def camera_marker(size: float) -> tuple[np.ndarray, np.ndarray]:
+    """A pyramid (5, 3) / (6, 3) with its apex at the camera centre, opening along +z."""
+    h = size / 2
+    verts = np.array([[0, 0, 0], [-h, -h, size], [h, -h, size], [h, h, size], [-h, h, size]],
+                     np.float32)
+    faces = np.array([[0, 1, 2], [0, 2, 3], [0, 3, 4], [0, 4, 1], [1, 3, 2], [1, 4, 3]])
+    return verts, faces
+
+
+def ground_slab(points: np.ndarray, floor_y: float, margin: float = 0.4
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """A thin box under ``floor_y`` (camera y points down) spanning the points' x and z."""
+    lo, hi = points.min(0) - margin, points.max(0) + margin
+    t = 0.01 * max(float(hi[2] - lo[2]), 1.0)
+    xs, ys, zs = (lo[0], hi[0]), (floor_y, floor_y + t), (lo[2], hi[2])
+    verts = np.array([[x, y, z] for x in xs for y in ys for z in zs], np.float32)
+    quads = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
+    faces = np.array([t for a, b, c, d in quads for t in ((a, b, c), (a, c, d))])
+    return verts, faces
+
+
+def _colours(scene: Scene, state: str, method: str | None) -> list[tuple[int, int, int]]:
+    if state == "init":
+        return [INIT_GREY] * len(scene.instances)
+    pick = gt_rgb if state == "gt" else (lambda k: method_rgb(method, k))
+    return [pick(k) for k in range(len(scene.instances))]
+
+
+def shared_views(states: dict[str, Scene], method: str | None, size: int
+                 ) -> dict[str, dict[str, np.ndarray]]:
+    """state -> view -> (size, size, 3) picture; side and top share one framing."""
+    from recon.render.shaded import shade
+    from recon.render.views import SIDE, TOP, VIEW_BACKGROUND, fit_view, scene_views
+
+    meshes = {s: [np.asarray(i.vertices, np.float32) for i in sc.instances]
+              for s, sc in states.items()}
+    every = [v for vs in meshes.values() for v in vs]
+    if not every:
+        raise ReconError("no meshes to draw")
+    points = np.concatenate([*every, np.zeros((1, 3), np.float32)])
+    humans = [np.asarray(i.vertices) for sc in states.values() for i in sc.instances
+              if i.kind == "human"]
+    floor = float(np.concatenate(humans)[:, 1].max()) if humans else float(points[:, 1].max())
+    extent = float(np.ptp(points, axis=0).max())
+    cam_v, cam_f = camera_marker(max(0.15, 0.05 * extent))
+    ground_v, ground_f = ground_slab(points, floor)
+    props = [cam_v, ground_v]
+    out: dict[str, dict[str, np.ndarray]] = {}
+    for state, scene in states.items():
+        colours = _colours(scene, state, method)
+        out[state] = {"overlay": scene_views(scene, size, colours, supersample=2)["overlay"]}
+    for view, rotation in (("side", SIDE), ("top", TOP)):
+        moved, camera = fit_view([*props, *every], rotation, size)
+        at = len(props)
+        for state, scene in states.items():
+            mine = moved[at:at + len(meshes[state])]
+            at += len(meshes[state])
+            out[state][view] = shade(
+                [*moved[:len(props)], *mine],
+                [cam_f, ground_f, *[np.asarray(i.faces) for i in scene.instances]], camera,
+                [CAMERA_RGB, GROUND_RGB, *_colours(scene, state, method)], supersample=2,
+                background_colour=VIEW_BACKGROUND)
+    return out
+
+
+def read_states(job: Job, scene: str) -> dict[str, Scene]:
+    """init, result and (when the job's data root has it) the ground truth of ``scene``."""
+    layout = JobLayout(job.path)
+    states = {"init": read_scene(layout.init(scene)), "result": read_scene(layout.result(scene))}
+    gt = job.data_root / scene / "gt" if job.data_root is not None else None
+    if gt is not None and (gt / "scene.json").is_file():
+        truth = read_scene(gt)
+        if truth.image is None:
+            truth = Scene(truth.camera, truth.instances, image=states["result"].image,
+                          meta=truth.meta)
+        states["gt"] = truth
+    return states
+
+
+STATE_TITLES = {"init": "initialisation", "result": "final", "gt": "ground truth"}
+
+
+def scene_picture(job: Job, scene: str, path: Path, size: int = 384, title: str = "") -> None:
+    """Render ``scene``'s init, result and ground truth of ``job`` into ``path``.
     Raises :class:`ReconError` when a scene folder cannot be read."""
-    from recon.render import scene_views
-
-    layout = JobLayout(job.path)
-    views = {}
-    for state, _ in STATES:
-        folder = layout.init(scene) if state == "init" else layout.result(scene)
-        views[state] = scene_views(read_scene(folder), size=size)
-    fig = new_figure((4.2 * len(VIEWS), 3.6 * len(STATES)))
-    axes = fig.subplots(len(STATES), len(VIEWS), squeeze=False)
-    for row, (state, title) in enumerate(STATES):
-        for col, view in enumerate(VIEWS):
+    states = read_states(job, scene)
+    views = shared_views(states, job.method, size)
+    cols = ("overlay", "side", "top")
+    fig = new_figure((4.0 * len(cols), 3.7 * len(states)))
+    axes = fig.subplots(len(states), len(cols), squeeze=False)
+    for row, state in enumerate(states):
+        for col, view in enumerate(cols):
             ax = axes[row][col]
             ax.imshow(views[state][view])
-            ax.set_title(f"{title}: {view}", fontsize=10)
+            ax.set_title(f"{STATE_TITLES[state]}: {VIEW_TITLES[view]}", fontsize=8)
             ax.axis("off")
-    fig.suptitle(f"{scene} ({job.label})", fontsize=11)
+    r, g = method_rgb(job.method), gt_rgb()
+    fig.suptitle(f"{scene} ({job.label}){' — ' + title if title else ''}\n"
+                 f"grey = initialisation, RGB{r} = {job.method}, RGB{g} = ground truth; "
+                 "dark pyramid = camera, slab = ground", fontsize=9)
     fig.tight_layout()
     save_figure(fig, path)
 
 
-def scene_pictures(job: Job, scenes: list[str], folder: Path, prefix: str, size: int,
-                   problems: list[str]) -> list[tuple[str, Path]]:
-    """One PNG per scene under ``folder``; unreadable scenes are reported in ``problems``."""
-    done = []
-    for scene in scenes:
-        path = folder / f"{prefix}{safe_name(scene)}.png"
-        try:
-            scene_picture(job, scene, path, size)
-        except ReconError as err:
-            problems.append(f"picture of scene {scene} of job {job.name} left out: {err}")
+def render_gallery(job: Job, entries: list[GalleryEntry], folder: Path, size: int,
+                   problems: list[str]) -> dict[str, Path]:
+    """scene -> PNG under ``folder`` (one per scene, however many metrics list it)."""
+    done: dict[str, Path] = {}
+    for entry in entries:
+        if entry.scene in done:
             continue
-        done.append((scene, path))
+        path = folder / f"scene_{safe_name(entry.scene)}.png"
+        try:
+            scene_picture(job, entry.scene, path, size)
+        except ReconError as err:
+            problems.append(f"picture of scene {entry.scene} of job {job.name} left out: {err}")
+            continue
+        done[entry.scene] = path
     return done

@@ -123,22 +123,69 @@ def average_curves(stage: str, histories: list[dict[str, list]]) -> StageCurves:
     return StageCurves(stage, terms, sum(bool(h) for h in histories))
 
 
-def loss_plot(curves: StageCurves, path: Path) -> None:
-    """One stage's terms against iteration on a log y axis (values <= 0 are not drawn)."""
+FLOOR_DECADES = 6  # the y axis shows at most this many decades below a stage's largest value
+
+
+def term_colours(terms: list[str]) -> dict[str, tuple[float, float, float, float]]:
+    """One distinct colour per term (tab20 then a hue wheel), ``total`` always black."""
+    from matplotlib import colormaps
+
+    out: dict[str, tuple[float, float, float, float]] = {}
+    others = [t for t in terms if t != "total"]
+    table = colormaps["tab20"].colors if len(others) <= 20 else None
+    for k, term in enumerate(others):
+        if table is not None:
+            out[term] = (*table[(2 * k) % 20 if k < 10 else 2 * (k - 10) + 1], 1.0)
+        else:
+            out[term] = colormaps["hsv"](k / len(others))
+    if "total" in terms:
+        out["total"] = (0.0, 0.0, 0.0, 1.0)
+    return out
+
+
+def loss_floor(curves: StageCurves) -> float:
+    """The y axis' lower end: FLOOR_DECADES decades below the largest drawn value (or the
+    smallest positive value when that is higher), so a 1e-16 point does not squash the axis."""
+    values = np.concatenate([curves.terms[t] for t in curves.drawable()])
+    positive = values[values > 0]
+    return max(float(positive.min()), float(positive.max()) * 10.0 ** -FLOOR_DECADES)
+
+
+def loss_plot(curves: StageCurves, path: Path) -> int:
+    """One stage's terms against iteration on a log y axis clipped at :func:`loss_floor`;
+    values <= 0 are not drawn, values below the floor sit on it (open markers). Returns how
+    many points were clipped."""
     fig = new_figure((6.4, 3.8))
     ax = fig.subplots()
-    for term in curves.drawable():
+    drawn = curves.drawable()
+    colours = term_colours(drawn)
+    floor = loss_floor(curves) if drawn else 1.0
+    clipped = 0
+    for term in drawn:
         values = curves.terms[term]
-        ax.plot(np.arange(len(values)), np.where(values > 0, values, np.nan), label=term)
+        shown = np.where(values > 0, np.maximum(values, floor), np.nan)
+        low = (values > 0) & (values < floor)
+        clipped += int(low.sum())
+        x = np.arange(len(values))
+        ax.plot(x, shown, label=term, color=colours[term],
+                linewidth=2.0 if term == "total" else 1.2)
+        if low.any():
+            ax.plot(x[low], shown[low], linestyle="none", marker="v", mfc="none",
+                    color=colours[term])
     ax.set_yscale("log")
+    if drawn:
+        ax.set_ylim(bottom=floor / 1.5)
     ax.set_xlabel("iteration")
     ax.set_ylabel("loss (log)")
-    ax.set_title(f"stage '{curves.stage}': mean over {curves.n_scenes} scene(s)")
+    note = f"; {clipped} point(s) below {floor:.1e} drawn on the floor (▽)" if clipped else ""
+    ax.set_title(f"stage '{curves.stage}': mean over {curves.n_scenes} scene(s){note}",
+                 fontsize=9)
     ax.grid(alpha=0.3, which="both")
     if ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize=7, ncol=2)
     fig.tight_layout()
     save_figure(fig, path)
+    return clipped
 
 
 def new_figure(size: tuple[float, float]) -> Figure:

@@ -6,6 +6,7 @@ without any value is ``n/a``, never 0.
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Sequence
 
@@ -15,6 +16,7 @@ import pandas as pd
 from eval.aggregate import Job, SweepTable
 from eval.metrics import E_METRICS
 from eval.report.stats import CI_METHOD, NOT_AVAILABLE, Summary, cell, number, summarise
+from recon.harness.layout import JobLayout
 
 GT_METRICS: tuple[str, ...] = ("PCDR", "trans_err_m", "rot_err_deg", "rot_err_sym_deg",
                                 "v2v_err_m")
@@ -27,6 +29,13 @@ UNITS = {"E_H-col": "%", "E_H-depth": "%", "E_HO-col": "%", "E_HO-depth": "%", "
 
 def usable_jobs(sweep: SweepTable) -> list[Job]:
     return [j for j in sweep.jobs if j.usable]
+
+
+def compared_jobs(sweep: SweepTable) -> list[Job]:
+    """The rows of Table 1: every usable ``full`` job (all usable jobs when none is)."""
+    jobs = usable_jobs(sweep)
+    full = [j for j in jobs if j.ablation in ("full", None)]
+    return full or jobs
 
 
 def row_labels(jobs: Sequence[Job]) -> dict[str, str]:
@@ -53,6 +62,31 @@ def metric_values(sweep: SweepTable, job: str, metric: str) -> pd.Series:
     return pd.Series(rows["value"].to_numpy(dtype=float), index=rows["scene"].to_numpy())
 
 
+def bounds(metric: str) -> tuple[float, float]:
+    """The range a metric's values (and so its mean) lie in."""
+    unit = UNITS.get(metric, "")
+    return {"%": (0.0, 100.0), "deg": (0.0, 180.0)}.get(unit, (0.0, math.inf))
+
+
+def paired(sweep: SweepTable, jobs: Sequence[Job], metric: str,
+           scenes: Sequence[str] | None = None) -> tuple[list[str], dict[str, np.ndarray]]:
+    """The scenes where every job in ``jobs`` has a finite ``metric`` (within ``scenes``
+    when given), and each job's values on them in that order."""
+    values = {j.name: metric_values(sweep, j.name, metric).dropna() for j in jobs}
+    common: set[str] | None = None
+    for series in values.values():
+        have = set(series.index[np.isfinite(series.to_numpy())])
+        common = have if common is None else common & have
+    keep = sorted((common or set()) & set(scenes) if scenes is not None else (common or set()))
+    return keep, {name: series[keep].to_numpy(dtype=float) for name, series in values.items()}
+
+
+def paired_summaries(sweep: SweepTable, jobs: Sequence[Job], metric: str,
+                     scenes: Sequence[str] | None = None) -> tuple[int, dict[str, Summary]]:
+    common, values = paired(sweep, jobs, metric, scenes)
+    return len(common), {name: summarise(v, bounds(metric)) for name, v in values.items()}
+
+
 def best_rows(summaries: dict[str, Summary], metric: str) -> set[str]:
     """Rows holding the best mean of ``metric`` (ties all best); none when fewer than two
     rows have a value."""
@@ -69,25 +103,53 @@ def _header(first: str, metrics: Sequence[str]) -> list[str]:
             "|---|" + "---:|" * len(metrics)]
 
 
-def table1(sweep: SweepTable, metrics: Sequence[str] = TABLE_METRICS) -> str:
-    """Jobs x metrics: mean ± 95 % CI half-width over scenes, n, the best mean in bold."""
-    jobs = usable_jobs(sweep)
+def table1(sweep: SweepTable, metrics: Sequence[str] = TABLE_METRICS,
+           scenes: Sequence[str] | None = None, note: bool = True) -> str:
+    """Jobs x metrics, paired: per column the mean and 95 % interval over the scenes where
+    EVERY row has a value (n in the first row), the best mean in bold."""
+    jobs = compared_jobs(sweep)
     if not jobs:
         return "No job finished with results.\n"
     labels = row_labels(jobs)
-    summaries = {j.name: {m: summarise(metric_values(sweep, j.name, m)) for m in metrics}
-                 for j in jobs}
-    best = {m: best_rows({j: s[m] for j, s in summaries.items()}, m) for m in metrics}
+    columns = {m: paired_summaries(sweep, jobs, m, scenes) for m in metrics}
+    best = {m: best_rows(columns[m][1], m) if columns[m][0] else set() for m in metrics}
     lines = _header("method / ablation / τ", metrics)
+    lines.append("| *n (paired scenes)* | " + " | ".join(str(columns[m][0]) for m in metrics)
+                 + " |")
     for j in jobs:
-        cells = [cell(summaries[j.name][m], j.name in best[m]) for m in metrics]
+        cells = [cell(columns[m][1][j.name], j.name in best[m], show_n=False)
+                 if columns[m][0] else NOT_AVAILABLE for m in metrics]
         lines.append(f"| {labels[j.name]} | " + " | ".join(cells) + " |")
-    lines += ["", f"Each cell: mean over the scenes with a value ± the half-width of the "
-              f"{CI_METHOD}; n = scenes with a value. ↓ lower is better, ↑ higher is better; "
-              f"the best mean per column is bold (when at least two rows have one). "
-              f"{NOT_AVAILABLE} = no scene has a value (e.g. no candidate pair, or no ground "
-              "truth)."]
+    if note:
+        lines += ["", "Paired: each column is taken over the same scenes for every row — those "
+                  "where every row has a value (n in the first row) — so the means compare. "
+                  f"Each cell: mean [{CI_METHOD}]. ↓ lower is better, ↑ higher is better; the "
+                  "best mean per column is bold (when at least two rows have one). "
+                  f"{NOT_AVAILABLE} = no scene where every row has a value (e.g. no candidate "
+                  "pair, or no ground truth)."]
     return "\n".join(lines) + "\n"
+
+
+UNKNOWN_KIND = "unknown"
+
+
+def kind_blocks(sweep: SweepTable, metrics: Sequence[str] = TABLE_METRICS) -> str:
+    """Table 1 once per scene kind (hh, ho, mixed, occluded; ``unknown`` without ground
+    truth to say), each paired over that kind's scenes."""
+    scenes = sorted({s for s in sweep.table["scene"]})
+    by_kind: dict[str, list[str]] = {}
+    for scene in scenes:
+        by_kind.setdefault(sweep.kinds.get(str(scene), UNKNOWN_KIND), []).append(str(scene))
+    if not by_kind:
+        return "No scene with results.\n"
+    out = []
+    for kind in sorted(by_kind, key=lambda k: (k == UNKNOWN_KIND, k)):
+        members = by_kind[kind]
+        out += [f"### Kind `{kind}` ({len(members)} scene(s))", "",
+                table1(sweep, metrics, members, note=False)]
+    out.append("Each block as Table 1 (paired, bootstrap intervals), over the scenes of one kind "
+               "(the ground truth's `meta.kind`).")
+    return "\n".join(out) + "\n"
 
 
 def job_table(sweep: SweepTable) -> str:
@@ -117,20 +179,47 @@ def _seconds(values: Sequence[float]) -> str:
     return number(float(np.mean(values))) if values else NOT_AVAILABLE
 
 
+def cached_stages(job: Job) -> dict[str, set[str]]:
+    """Scene -> the stages of ``job`` served from the stage cache (``meta.cached`` in the
+    scene's stages.json, see :mod:`recon.stage_cache`)."""
+    layout = JobLayout(job.path)
+    out: dict[str, set[str]] = {}
+    for scene in job.scenes:
+        try:
+            records = json.loads(layout.stages(scene.name).read_text())
+        except (OSError, ValueError):
+            continue
+        out[scene.name] = {str(r.get("name")) for r in records if isinstance(r, dict)
+                           and isinstance(r.get("meta"), dict) and r["meta"].get("cached")}
+    return out
+
+
+def _stage_cell(ok: Sequence, stage: str, cached: dict[str, set[str]]) -> str:
+    ran = [s.stages[stage] for s in ok if stage in s.stages and stage not in cached.get(s.name, ())]
+    hits = sum(stage in s.stages and stage in cached.get(s.name, ()) for s in ok)
+    text = _seconds(ran)
+    return f"{text} ({hits} cached)" if hits else text
+
+
 def timing_tables(sweep: SweepTable) -> str:
-    """Per job (total, per scene, per stage) and per scene (over jobs), in seconds."""
+    """Per job (total, per scene, per stage) and per scene (over jobs), in seconds; stages
+    served from the cache are counted apart and never averaged as stage time."""
     jobs = [j for j in sweep.jobs if j.scenes or j.seconds]
     if not jobs:
         return "No timings recorded.\n"
     labels = row_labels(jobs)
     stages = _stage_names(jobs)
+    cached = {j.name: cached_stages(j) for j in jobs}
     head = ["job", "status", "job s", "scene s (mean)", *stages]
     lines = ["Per job: wall time of the job, mean per ok scene, and mean per stage over its ok "
-             "scenes (seconds).", "", "| " + " | ".join(head) + " |",
-             "|---|---|" + "---:|" * (len(head) - 2)]
+             "scenes where the stage RAN (seconds). *(k cached)*: in k scenes the stage was "
+             "served from the stage cache (its result reused, its time not a stage time), so "
+             "those scenes are left out of that stage's mean; *n/a (k cached)* means it never "
+             "ran. Scene times include cache look-ups.", "",
+             "| " + " | ".join(head) + " |", "|---|---|" + "---:|" * (len(head) - 2)]
     for j in jobs:
         ok = [s for s in j.scenes if s.status == "ok"]
-        per_stage = [_seconds([s.stages[st] for s in ok if st in s.stages]) for st in stages]
+        per_stage = [_stage_cell(ok, st, cached[j.name]) for st in stages]
         total = NOT_AVAILABLE if j.seconds is None else number(j.seconds)
         cells = [labels[j.name], j.status, total, _seconds([s.seconds for s in ok]), *per_stage]
         lines.append("| " + " | ".join(cells) + " |")
