@@ -152,6 +152,7 @@ def reconstruct_scene(inp: SceneInput, cfg, tracker=None, cache: DiskCache | Non
             people, objects, inp.camera, settings.joint, cache, callback))
     result = to_scene(inp, people, objects, model, stage="result", initial=False)
     _log_meshes(tracker, people, objects, with_faces=False)
+    _log_outcome(tracker, inp, init, stages)
     return SceneOutcome(init=init, result=result, stages=stages)
 
 
@@ -163,6 +164,8 @@ def _body_kwargs(cfg) -> dict:
 
 
 def _callback(tracker):
+    """Losses on the stage's own timeline; meshes under ``stages/<stage>/`` so each stage
+    (humans, joint) keeps its own entity paths."""
     if tracker is None:
         return None
 
@@ -171,9 +174,47 @@ def _callback(tracker):
         tracker.log_losses(stage, iteration, terms)
         for instance_id, vertices in (meshes or {}).items():
             group = "humans" if instance_id.startswith("h") else "objects"
-            tracker.log_mesh(f"{group}/{instance_id}", vertices, None)
+            tracker.log_mesh(f"stages/{stage}/{group}/{instance_id}", vertices, None)
 
     return on_iteration
+
+
+GHOST_RGBA = (150, 150, 150, 90)  # the initialisation, see-through beside the result
+GROUND_TRUTH_RGBA = (120, 200, 90, 255)
+
+
+def _log_outcome(tracker, inp: SceneInput, init: Scene, stages: list[StageRecord]) -> None:
+    """Ground-truth meshes, the initialisation ghost, and the choices made on the way: the
+    occluder subset and exemplar each object was fitted to, stages served from the cache,
+    and the depth-search factors."""
+    if tracker is None:
+        return
+    for inst in (inp.gt.instances if inp.gt is not None else []):
+        group = "humans" if inst.kind == "human" else "objects"
+        tracker.log_static_mesh(f"ground_truth/{group}/{inst.id}", inst.vertices, inst.faces,
+                                GROUND_TRUTH_RGBA)
+    for inst in init.instances:
+        group = "humans" if inst.kind == "human" else "objects"
+        tracker.log_static_mesh(f"init/{group}/{inst.id}", inst.vertices, inst.faces,
+                                GHOST_RGBA)
+        if inst.kind != "human":
+            subset = inst.meta.get("subset") or []
+            occluders = (f"occluder subset {sorted(subset)} inpainted away" if subset
+                         else "no occluder removed (the detected mask as is)")
+            tracker.log_text(f"objects/{inst.id}", f"{inst.id} ({inst.category}): fitted with "
+                             f"{occluders}; exemplar {inst.meta.get('exemplar')}, fit loss "
+                             f"{float(inst.meta.get('fit_loss', float('nan'))):.4g}", static=True)
+    for record in stages:
+        meta = record.meta or {}
+        if meta.get("cached"):
+            tracker.log_text(f"stages/{record.name}/cache", f"stage {record.name} served from "
+                             f"the stage cache (computed in {meta.get('computed_seconds', 0):.3g}"
+                             " s when it ran); its meshes are replayed", static=True)
+        if meta.get("depth_search"):
+            chosen = ", ".join(f"{k} x{float(v):.3g}" for k, v in meta["depth_search"].items())
+            tracker.log_text(f"stages/{record.name}/depth_search",
+                             f"depth search before stage {record.name}: chosen depth factors "
+                             f"{chosen}", static=True)
 
 
 def _log_detections(tracker, detections) -> None:

@@ -4,12 +4,17 @@ A stage is deterministic given its inputs (meshes, poses, masks, camera) and its
 so its outcome — the final parameters and the loss history — is stored under a content key
 of exactly those. Jobs of a sweep that reach a stage with the same inputs (the human stage
 does not depend on τ; ablations of one stage leave the others' inputs unchanged) reuse it.
-A reused stage replays its loss history to the tracker, so recordings stay complete.
+A reused stage replays its loss history to the tracker, so recordings stay complete: the
+meshes the stage handed to the tracker (every ``log_every`` iterations) are stored with the
+result and replayed at their iterations, and the final meshes are recomputed from the restored
+state. The stage record's ``meta`` (e.g. the depth-search choices) is stored too, and a reused
+record says ``meta["cached"] = True`` so its time is never taken for the stage's.
 """
 
 from __future__ import annotations
 
 import hashlib
+import json
 from collections.abc import Callable
 from functools import lru_cache
 from pathlib import Path
@@ -66,8 +71,13 @@ def stage_key(name: str, people: list[Person], objects: list[ObjectFit], camera,
     return content_key(*parts)
 
 
-def _state(people: list[Person], objects: list[ObjectFit], record: StageRecord) -> dict:
-    out: dict[str, np.ndarray] = {"seconds": np.array(record.seconds)}
+def _state(people: list[Person], objects: list[ObjectFit], record: StageRecord,
+           snapshots: dict[int, dict[str, np.ndarray]]) -> dict:
+    out: dict[str, np.ndarray] = {"seconds": np.array(record.seconds),
+                                  "meta": np.array(json.dumps(record.meta, default=float))}
+    for it, meshes in snapshots.items():
+        for instance, vertices in meshes.items():
+            out[f"mesh/{it}/{instance}"] = np.asarray(vertices, dtype=np.float32)
     for k, p in enumerate(people):
         for name in _PERSON_PARAMS:
             out[f"p{k}/{name}"] = getattr(p, name).detach().cpu().numpy()
@@ -94,7 +104,27 @@ def _restore(data: dict, people: list[Person], objects: list[ObjectFit], name: s
     for key, values in data.items():
         if key.startswith("history/"):
             record.history[key.split("/", 1)[1]] = [float(v) for v in values]
+    if "meta" in data:
+        record.meta = dict(json.loads(str(data["meta"])))
     return record
+
+
+def stored_meshes(data: dict) -> dict[int, dict[str, np.ndarray]]:
+    """iteration -> instance id -> (V, 3) vertices the stage logged when it ran."""
+    out: dict[int, dict[str, np.ndarray]] = {}
+    for key, values in data.items():
+        if key.startswith("mesh/"):
+            _, it, instance = key.split("/", 2)
+            out.setdefault(int(it), {})[instance] = np.asarray(values)
+    return out
+
+
+def final_meshes(people: list[Person], objects: list[ObjectFit]) -> dict[str, np.ndarray]:
+    """instance id -> (V, 3) camera-frame vertices of the current state."""
+    with torch.no_grad():
+        out = {p.id: p.world("full").cpu().numpy() for p in people}
+        out.update({o.id: o.world().cpu().numpy() for o in objects})
+    return out
 
 
 def run_stage(name: str, run: Callable[[IterationCallback | None], StageRecord],
@@ -106,20 +136,39 @@ def run_stage(name: str, run: Callable[[IterationCallback | None], StageRecord],
         return run(callback)
     key = stage_key(name, people, objects, camera, settings)
     computed: list[StageRecord] = []
+    snapshots: dict[int, dict[str, np.ndarray]] = {}
+
+    def keep(stage: str, it: int, terms: dict[str, float],
+             meshes: dict[str, np.ndarray] | None) -> None:
+        if meshes:
+            snapshots[it] = {k: np.asarray(v) for k, v in meshes.items()}
+        if callback is not None:
+            callback(stage, it, terms, meshes)
 
     def compute() -> dict[str, np.ndarray]:
-        record = run(callback)
+        record = run(keep if callback is not None else None)
         computed.append(record)
-        return _state(people, objects, record)
+        return _state(people, objects, record, snapshots)
 
     with Timer() as timer:
         data = cache.get_or_compute(f"stage_{name}", key, compute)
     if computed:
         return computed[0]
     record = _restore(data, people, objects, name, timer.seconds)
-    record.meta = {"cached": True, "computed_seconds": float(data["seconds"])}
+    record.meta.update({"cached": True, "computed_seconds": float(data["seconds"])})
     if callback is not None:
-        terms = list(record.history)
-        for it in range(len(record.history[terms[0]]) if terms else 0):
-            callback(name, it, {t: record.history[t][it] for t in terms}, None)
+        replay(name, record, stored_meshes(data), final_meshes(people, objects), callback)
     return record
+
+
+def replay(name: str, record: StageRecord, meshes: dict[int, dict[str, np.ndarray]],
+           final: dict[str, np.ndarray], callback: IterationCallback) -> None:
+    """Hand a reused stage's history to ``callback`` as if it ran: the stored meshes at their
+    iterations, the final state's meshes at the last one (also when none were stored)."""
+    terms = list(record.history)
+    count = len(record.history[terms[0]]) if terms else 0
+    for it in range(count):
+        logged = final if it == count - 1 else meshes.get(it)
+        callback(name, it, {t: record.history[t][it] for t in terms}, logged)
+    if count == 0 and final:
+        callback(name, 0, {}, final)

@@ -30,9 +30,9 @@ from recon.scene_io import read_scene
 HEADLINE = ("v2v_err_m", "trans_err_m", "E_HO-depth", "E_H-depth", "E_HO-col", "E_H-col",
             "PCDR")
 SATURATION = 0.5
-METHOD_HUES = {"ours": 215.0, "paper": 260.0, "phosa": 35.0, "independent": 185.0}
-OTHER_HUE = 300.0
-GT_HUE = 95.0
+METHOD_HUES = {"ours": 225.0, "paper": 285.0, "phosa": 45.0, "independent": 195.0}
+OTHER_HUE = 345.0
+GT_HUE = 105.0
 INIT_GREY = (160, 160, 160)
 CAMERA_RGB = (40, 40, 40)
 GROUND_RGB = (205, 200, 190)

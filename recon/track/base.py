@@ -7,7 +7,11 @@ the call adds properties and only the outermost ``end_scene`` closes the recordi
 
 Entity paths are relative to the scene:
 
-- meshes (``log_mesh``) live in the 3D camera frame, e.g. ``humans/h0``, ``objects/o1``;
+- meshes (``log_mesh``) live in the 3D camera frame, e.g. ``humans/h0``, ``objects/o1``; a
+  stage's meshes under ``stages/<stage>/...``; static ones (``log_static_mesh``) for the
+  ground truth (``ground_truth/...``) and the initialisation ghost (``init/...``);
+- text annotations (``log_text``) under ``annotations/``, e.g. the occluder subset an object
+  was fitted to and the depth-search choices;
 - 2D paths under ``camera/`` (e.g. ``camera/masks``) are drawn over the input image;
 - other 2D paths (e.g. ``objects/o1/subset_3/inpainted``, ``objects/o1/subset_3/mask``) get a
   2D view per folder.
@@ -39,6 +43,13 @@ class Tracker(Protocol):
                  colour: tuple[int, int, int] | None = None) -> None:
         """(V, 3) camera-frame vertices; (F, 3) faces the first time a path is logged."""
 
+    def log_static_mesh(self, path: str, vertices: np.ndarray, faces: np.ndarray,
+                        colour: tuple[int, ...] | None = None) -> None:
+        """A (V, 3) / (F, 3) mesh without time; ``colour`` RGB or RGBA."""
+
+    def log_text(self, path: str, text: str, static: bool = False) -> None:
+        """A text annotation at ``annotations/<path>``."""
+
     def log_losses(self, stage: str, iteration: int, terms: dict[str, float]) -> None:
         """One value per loss term of ``stage`` at ``iteration``."""
 
@@ -67,6 +78,13 @@ class NullTracker:
 
     def log_mesh(self, path: str, vertices: np.ndarray, faces: np.ndarray | None,
                  colour: tuple[int, int, int] | None = None) -> None:
+        pass
+
+    def log_static_mesh(self, path: str, vertices: np.ndarray, faces: np.ndarray,
+                        colour: tuple[int, ...] | None = None) -> None:
+        pass
+
+    def log_text(self, path: str, text: str, static: bool = False) -> None:
         pass
 
     def log_losses(self, stage: str, iteration: int, terms: dict[str, float]) -> None:

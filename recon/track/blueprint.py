@@ -1,7 +1,10 @@
 """The viewer layout of a scene recording, built in one place.
 
-The 3D camera-frame view, the input image with its masks, one loss plot per stage, and a
-2D view per occluder subset (inpainted image and refined mask).
+The 3D camera-frame view (the live meshes, each stage's meshes under ``stages/<stage>``, the
+initialisation ghost under ``init`` and the ground truth under ``ground_truth``), the input
+image with its masks, one loss plot per stage, the scene's metrics and the annotations (the
+occluder subsets and depth-search choices), and a 2D view per occluder subset (inpainted image
+and refined mask).
 """
 
 from __future__ import annotations
@@ -13,6 +16,8 @@ import rerun.blueprint as rrb
 WORLD = "world"
 CAMERA = "world/camera"
 LOSSES = "losses"
+METRICS = "metrics"
+ANNOTATIONS = "annotations"
 
 
 def build_blueprint(stages: Sequence[str] = (), image_folders: Sequence[str] = ()) -> rrb.Blueprint:
@@ -23,9 +28,12 @@ def build_blueprint(stages: Sequence[str] = (), image_folders: Sequence[str] = (
               for stage in stages])
     else:
         plots = rrb.TimeSeriesView(origin=LOSSES, name="losses")
+    notes = rrb.Horizontal(rrb.TextDocumentView(origin=METRICS, name="metrics"),
+                           rrb.TextLogView(origin=ANNOTATIONS, name="choices"))
     scene = rrb.Horizontal(
         rrb.Spatial3DView(origin=WORLD, name="3D (camera frame)"),
-        rrb.Vertical(rrb.Spatial2DView(origin=CAMERA, name="image + masks"), plots),
+        rrb.Vertical(rrb.Spatial2DView(origin=CAMERA, name="image + masks"), plots, notes,
+                     row_shares=[2, 2, 1]),
         column_shares=[3, 2], name="scene")
     layout: rrb.Container = scene
     if image_folders:

@@ -2,9 +2,12 @@
 
 Each recording has its own recording id, the job's properties (resolved config, run key)
 as recording properties, the camera as a pinhole in the OpenCV (RDF) convention with the
-input image, and whatever the stages log. Loss terms are scalar series on an ``iteration``
-timeline (per stage) and a global ``step`` timeline, with a ``stage`` text marker where a
-stage begins. A mesh's topology is logged once (static); later calls log positions only.
+input image, and whatever the stages log. Loss terms are scalar series on a timeline of
+their own stage (``humans_iteration``, ``joint_iteration``, ...) and on a global ``step``
+timeline, with a ``stage`` text marker where a stage begins. A mesh's topology is logged once
+(static) per entity; a later entity of the same instance id (e.g. ``stages/joint/humans/h0``
+after ``humans/h0``) reuses it, and later calls log positions only. Static meshes (ground
+truth, the initialisation ghost) and text annotations (``annotations/...``) carry no time.
 """
 
 from __future__ import annotations
@@ -19,10 +22,15 @@ import rerun as rr
 
 from recon.errors import ReconError
 from recon.scene import Camera
-from recon.track.blueprint import CAMERA, LOSSES, WORLD, build_blueprint
+from recon.track.blueprint import ANNOTATIONS, CAMERA, LOSSES, WORLD, build_blueprint
 
 _PALETTE = [(31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189),
             (140, 86, 75), (227, 119, 194), (127, 127, 127), (188, 189, 34), (23, 190, 207)]
+
+
+def stage_timeline(stage: str) -> str:
+    """The timeline of one stage's iterations."""
+    return f"{stage}_iteration"
 
 
 class _SceneRecording:
@@ -37,6 +45,7 @@ class _SceneRecording:
         self.stage: str | None = None
         self.stages: list[str] = []
         self.meshes: set[str] = set()
+        self.faces: dict[str, np.ndarray] = {}  # instance id -> (F, 3) faces
         self.image_folders: list[str] = []
 
 
@@ -71,7 +80,6 @@ class RerunTracker:
         stream.save(path, default_blueprint=build_blueprint())  # before anything is logged
         self._scene = _SceneRecording(scene_name, stream, path)
         stream.set_time("step", sequence=0)  # what is logged before the first loss: the init
-        stream.set_time("iteration", sequence=0)
         stream.send_recording_name(scene_name)
         self._send_properties({**self.properties, "scene": scene_name, **(properties or {})})
         self._log_camera(camera, image)
@@ -118,26 +126,56 @@ class RerunTracker:
         self._open().stream.log(self._entity_2d(path), rr.Image(np.asarray(image)), static=True)
 
     def log_mesh(self, path: str, vertices: np.ndarray, faces: np.ndarray | None,
-                 colour: tuple[int, int, int] | None = None) -> None:
+                 colour: tuple[int, ...] | None = None) -> None:
         scene = self._open()
         entity = f"{WORLD}/{path.strip('/')}"
-        if entity not in scene.meshes:
-            if faces is None:
-                raise ReconError(f"tracker: the first mesh logged at '{path}' needs its faces")
-            topology: dict[str, Any] = {"triangle_indices": np.asarray(faces, dtype=np.uint32)}
-            if colour is not None:
-                topology["albedo_factor"] = colour
-            scene.stream.log(entity, rr.Mesh3D.from_fields(**topology), static=True)
-            scene.meshes.add(entity)
+        self._topology(scene, entity, faces, colour)
         positions = np.asarray(vertices, dtype=np.float32)
         scene.stream.log(entity, rr.Mesh3D.from_fields(vertex_positions=positions))
+
+    def log_static_mesh(self, path: str, vertices: np.ndarray, faces: np.ndarray,
+                        colour: tuple[int, ...] | None = None) -> None:
+        """A mesh without time (ground truth, the initialisation ghost); ``colour`` may be
+        RGBA for a see-through ghost."""
+        scene = self._open()
+        entity = f"{WORLD}/{path.strip('/')}"
+        fields: dict[str, Any] = {"vertex_positions": np.asarray(vertices, dtype=np.float32),
+                                  "triangle_indices": np.asarray(faces, dtype=np.uint32)}
+        if colour is not None:
+            fields["albedo_factor"] = colour
+        scene.stream.log(entity, rr.Mesh3D.from_fields(**fields), static=True)
+        scene.meshes.add(entity)
+
+    def log_text(self, path: str, text: str, static: bool = False) -> None:
+        """A text annotation (e.g. the occluder subset an object was fitted to) at
+        ``annotations/<path>``; on the current step unless ``static``."""
+        entity = f"{ANNOTATIONS}/{path.strip('/')}"
+        self._open().stream.log(entity, rr.TextLog(text, level="INFO"), static=static)
+
+    def _topology(self, scene: _SceneRecording, entity: str, faces: np.ndarray | None,
+                  colour: tuple[int, ...] | None) -> None:
+        if entity in scene.meshes:
+            return
+        instance = entity.rsplit("/", 1)[-1]
+        if faces is None:
+            faces = scene.faces.get(instance)
+        if faces is None:
+            raise ReconError(f"tracker: the first mesh logged at '{entity}' needs its faces")
+        scene.faces.setdefault(instance, np.asarray(faces))
+        topology: dict[str, Any] = {"triangle_indices": np.asarray(faces, dtype=np.uint32)}
+        if colour is not None:
+            topology["albedo_factor"] = colour
+        scene.stream.log(entity, rr.Mesh3D.from_fields(**topology), static=True)
+        scene.meshes.add(entity)
 
     def log_losses(self, stage: str, iteration: int, terms: dict[str, float]) -> None:
         scene = self._open()
         stream = scene.stream
         scene.step += 1
         stream.set_time("step", sequence=scene.step)
-        stream.set_time("iteration", sequence=int(iteration))
+        if scene.stage is not None and scene.stage != stage:
+            stream.disable_timeline(stage_timeline(scene.stage))
+        stream.set_time(stage_timeline(stage), sequence=int(iteration))
         if stage != scene.stage:
             scene.stage = stage
             if stage not in scene.stages:
