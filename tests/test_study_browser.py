@@ -44,6 +44,18 @@ def wait_next(page, previous: str | None) -> str | None:
     return page.evaluate("document.body.dataset.trial")
 
 
+def start_new_rater(page, rater: str) -> None:
+    """Type a new id, confirm its creation, and answer the practice trial."""
+    page.fill("#rater", rater)
+    page.click("#start-button")
+    page.wait_for_selector("#confirm", state="visible")
+    page.click("#confirm-yes")
+    page.wait_for_function("() => document.body.dataset.trial === 'practice' && "
+                           "document.body.dataset.ready === 'yes'")
+    assert page.inner_text("#progress") == "practice"
+    page.keyboard.press("ArrowLeft")
+
+
 def test_whole_study_in_chromium_with_resume(tmp_path, capsys):
     playwright = pytest.importorskip("playwright.sync_api")
     ours, base = make_two_runs(tmp_path, ["s1", "s2", "s3", "s4"])
@@ -62,9 +74,8 @@ def test_whole_study_in_chromium_with_resume(tmp_path, capsys):
             browser = p.chromium.launch(executable_path=str(CHROMIUM), args=ARGS)
             page = browser.new_page()
             page.goto(url)
-            page.fill("#rater", "alice")
-            page.click("#start-button")
-            trial, k, first_real = wait_next(page, None), 0, True
+            start_new_rater(page, "alice")
+            trial, k, first_real = wait_next(page, "practice"), 0, True
             while trial is not None:
                 assert page.inner_text("#progress") == f"{k + 1} of {total}"
                 answer = correct_answer(key[trial])
@@ -89,9 +100,8 @@ def test_whole_study_in_chromium_with_resume(tmp_path, capsys):
             page.goto(url)
             page.wait_for_selector("#done", state="visible")
             page.click("#done-switch")  # the next participant on the same machine
-            page.fill("#rater", "bob")  # always "left": fails the identical catch trial
-            page.click("#start-button")
-            trial = wait_next(page, None)
+            start_new_rater(page, "bob")  # always "left": fails the identical catch trial
+            trial = wait_next(page, "practice")
             while trial is not None:
                 page.keyboard.press("ArrowLeft")
                 given[("bob", trial)] = "left"

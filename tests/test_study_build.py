@@ -60,11 +60,13 @@ def test_trials_pair_every_scene_with_balanced_sides_and_catch_trials(built):
             assert np.array_equal(left, right)
             continue
         assert not np.array_equal(left, right)
-        # The unbroken side is the same picture as that run's side in the real trial.
+        # The unbroken side's overlay is that run's overlay in the real trial (its side view
+        # differs: it shares the framing with the broken side, which is larger).
         good = right if entry["catch"] == "broken-left" else left
         same = next(t for t, v in real.items() if v["scene"] == entry["scene"])
         side = "left" if real[same]["left"] == entry["left"] else "right"
-        assert np.array_equal(good, _png(study, same, side))
+        width = _png(study, trial, "input").shape[1]
+        assert np.array_equal(good[:, :width], _png(study, same, side)[:, :width])
 
 
 def test_public_folder_reveals_no_method(built):

@@ -8,8 +8,9 @@ Layout of ``STUDY/``::
     responses.sqlite      answers, created by the server
     public/               the only folder the server sends files from
       index.html app.js style.css
-      trials.json         trial ids and image paths, nothing that reveals a method
-      trials/<id>/input.png left.png right.png
+      trials.json         trial ids and image paths, nothing that reveals a method, and the
+                          practice trial (shown first, never stored)
+      trials/<id>/input.png left.png right.png   (trials/practice/ for the practice trial)
 
 Sides are balanced and shuffled with ``numpy.random.default_rng(seed)``; catch trials
 (identical pair, or one side visibly broken) are added at ``catch_rate`` of the real trials.
@@ -33,6 +34,7 @@ from recon.scene import Scene
 from recon.scene_io import read_scene
 
 STUDY_FORMAT = "recon-study/1"
+PRACTICE_ID = "practice"
 STATIC_FILES = ("index.html", "app.js", "style.css")
 BROKEN_SCALE = 2.5  # a broken catch scales one instance about its centre ...
 BROKEN_SHIFT = 0.6  # ... and moves it up by this share of its own height
@@ -79,6 +81,7 @@ def build_study(pairs: list[tuple[Run, Run]], out: str | Path,
     (public / "trials").mkdir(parents=True, exist_ok=True)
     _copy_static(public)
     manifest, key = [], {}
+    practice = _render_trial(public, PRACTICE_ID, _practice_spec(trials), cache)
     for trial_id, spec in trials.items():
         manifest.append(_render_trial(public, trial_id, spec, cache))
         key[trial_id] = {"scene": spec.scene, "left": spec.left.label,
@@ -93,7 +96,8 @@ def build_study(pairs: list[tuple[Run, Run]], out: str | Path,
              "reference": references[0] if len(references) == 1 else None,
              "comparisons": comparisons, "trials": len(trials),
              "catch_trials": sum(1 for s in trials.values() if s.catch)}
-    _write_json(public / "trials.json", {"study": study["id"], "trials": manifest})
+    _write_json(public / "trials.json", {"study": study["id"], "trials": manifest,
+                                          "practice": practice})
     _write_json(out / "key.json", {"study": study["id"], "trials": key})
     _write_json(out / "study.json", study)
     return study
@@ -129,6 +133,13 @@ def plan_trials(pairs: list[tuple[Run, Run]], settings: BuildSettings,
     return {f"t{k + 1:04d}": specs[i] for k, i in enumerate(order)}, comparisons
 
 
+def _practice_spec(trials: dict[str, TrialSpec]) -> TrialSpec:
+    """The practice trial: the broken catch when there is one (an easy first choice), else
+    the first real trial; its answer is never stored."""
+    specs = list(trials.values())
+    return next((t for t in specs if t.catch.startswith("broken")), specs[0])
+
+
 def _catch_specs(real: list[TrialSpec], rate: float, rng: np.random.Generator,
                  cache: _Cache) -> list[TrialSpec]:
     """``round(rate * len(real))`` catch trials (at least one when rate > 0), alternating
@@ -153,7 +164,7 @@ class _Cache:
     def __init__(self, settings: BuildSettings) -> None:
         self.settings = settings
         self.scenes: dict[tuple[str, str], Scene] = {}
-        self.panels: dict[tuple[str, str, int | None], np.ndarray] = {}
+        self.drawn: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
 
     def scene(self, run: Run, scene: str) -> Scene:
         key = (str(run.path), scene)
@@ -161,15 +172,20 @@ class _Cache:
             self.scenes[key] = read_scene(run.scene_folder(scene))
         return self.scenes[key]
 
-    def panel(self, run: Run, scene: str, broken: int | None) -> np.ndarray:
-        key = (str(run.path), scene, broken)
-        if key not in self.panels:
-            picture = self.scene(run, scene)
-            if broken is not None:
-                picture = broken_scene(picture, broken)
-            self.panels[key] = views.trial_panel(picture, self.settings.size,
+    def panels(self, spec: TrialSpec) -> tuple[np.ndarray, np.ndarray]:
+        """Both sides of a trial, framed together (see :func:`views.pair_panels`)."""
+        key = (str(spec.left.path), str(spec.right.path), spec.scene, spec.catch,
+               spec.broken_instance)
+        if key not in self.drawn:
+            sides = []
+            for side, run in (("left", spec.left), ("right", spec.right)):
+                picture = self.scene(run, spec.scene)
+                if spec.catch == f"broken-{side}":
+                    picture = broken_scene(picture, int(spec.broken_instance or 0))
+                sides.append(picture)
+            self.drawn[key] = views.pair_panels(sides[0], sides[1], self.settings.size,
                                                  self.settings.views)
-        return self.panels[key]
+        return self.drawn[key]
 
 
 def _render_trial(public: Path, trial_id: str, spec: TrialSpec, cache: _Cache) -> dict:
@@ -184,9 +200,7 @@ def _render_trial(public: Path, trial_id: str, spec: TrialSpec, cache: _Cache) -
                          "expected the input image beside scene.json")
     cam = scene.camera.scaled_to(cache.settings.size)
     files = {"input": cv2.resize(image, (cam.width, cam.height), interpolation=cv2.INTER_AREA)}
-    for side, run in (("left", spec.left), ("right", spec.right)):
-        broken = spec.broken_instance if spec.catch == f"broken-{side}" else None
-        files[side] = cache.panel(run, spec.scene, broken)
+    files["left"], files["right"] = cache.panels(spec)
     entry = {"id": trial_id}
     for name, rgb in files.items():
         cv2.imwrite(str(folder / f"{name}.png"), np.ascontiguousarray(rgb[..., ::-1]))

@@ -3,8 +3,15 @@
 Routes
   ``GET /`` and ``GET /<file>``      files under ``STUDY/public/`` only (no ``..``, no dot
                                      files, no symlinks that lead out of the folder)
-  ``GET /api/progress?rater=ID``     ``{"rater", "total", "done", "next"}``; ``next`` is the
-                                     next unanswered trial (id and image paths) or null
+  ``GET /api/progress?rater=ID``     ``{"rater", "known", "total", "done", "next", "practice",
+                                     "undo_window_s"}``; ``next`` is the next unanswered trial
+                                     (id and image paths) or null; ``known`` whether the rater
+                                     exists; ``practice`` the practice trial (never stored)
+  ``POST /api/rater``                JSON ``{"rater"}``: create the rater (the page asks the
+                                     person to confirm a new id first)
+  ``POST /api/undo``                 JSON ``{"rater", "trial"}``: delete that answer if it is
+                                     the rater's latest and at most UNDO_WINDOW_S old; 200 with
+                                     the progress, 409 when too late or not the latest
   ``POST /api/answer``               JSON ``{"rater", "trial", "choice", "time_ms"}``;
                                      200 after the answer is committed, 409 when the rater
                                      already answered the trial (the first answer stays),
@@ -33,6 +40,8 @@ MAX_BODY = 16 * 1024
 MAX_DRAIN = 1024 * 1024  # oversized bodies up to this size are read and dropped
 RATER_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.@-]{0,63}")
 ANSWER_FIELDS = {"rater", "trial", "choice", "time_ms"}
+UNDO_FIELDS = {"rater", "trial"}
+UNDO_WINDOW_S = 8.0  # seconds after an answer in which it can be taken back
 MAX_TIME_MS = 24 * 3600 * 1000
 CONTENT_TYPES = {".html": "text/html; charset=utf-8", ".js": "text/javascript; charset=utf-8",
                  ".css": "text/css; charset=utf-8", ".json": "application/json",
@@ -63,6 +72,7 @@ class StudyApp:
             manifest = json.loads(manifest_file.read_text())
             self.study_id = str(manifest["study"])
             self.trials = {t["id"]: t for t in manifest["trials"]}
+            self.practice = manifest.get("practice")
         except (json.JSONDecodeError, KeyError, TypeError) as err:
             raise ReconError(f"{manifest_file}: malformed trial list ({err!r})") from None
         self.store = AnswerStore(self.study / DB_FILE)
@@ -75,8 +85,33 @@ class StudyApp:
     def progress(self, rater: str) -> dict:
         done = self.store.answered(rater) & self.trials.keys()
         nxt = next((t for t in self.order(rater) if t not in done), None)
-        return {"rater": rater, "total": len(self.trials), "done": len(done),
-                "next": self.trials[nxt] if nxt else None}
+        return {"rater": rater, "known": self.store.known(rater), "total": len(self.trials),
+                "done": len(done), "next": self.trials[nxt] if nxt else None,
+                "practice": self.practice, "undo_window_s": UNDO_WINDOW_S}
+
+    def _json(self, body: bytes, fields: set[str]) -> dict:
+        try:
+            doc = json.loads(body.decode("utf-8"))
+        except (UnicodeDecodeError, json.JSONDecodeError):
+            raise BadRequest(HTTPStatus.BAD_REQUEST, "body is not valid JSON") from None
+        if not isinstance(doc, dict) or set(doc) != fields:
+            raise BadRequest(HTTPStatus.BAD_REQUEST,
+                             f"expected a JSON object with exactly {sorted(fields)}")
+        return doc
+
+    def register(self, body: bytes) -> tuple[HTTPStatus, dict]:
+        rater = check_rater(self._json(body, {"rater"})["rater"])
+        self.store.register(rater)
+        return HTTPStatus.OK, self.progress(rater)
+
+    def undo(self, body: bytes) -> tuple[HTTPStatus, dict]:
+        doc = self._json(body, UNDO_FIELDS)
+        rater = check_rater(doc["rater"])
+        if not isinstance(doc["trial"], str) or doc["trial"] not in self.trials:
+            raise BadRequest(HTTPStatus.NOT_FOUND, "unknown trial")
+        undone = self.store.undo(rater, doc["trial"], UNDO_WINDOW_S)
+        status = HTTPStatus.OK if undone else HTTPStatus.CONFLICT
+        return status, {"undone": undone, **self.progress(rater)}
 
     def answer(self, body: bytes) -> tuple[HTTPStatus, dict]:
         try:
@@ -150,9 +185,11 @@ class StudyHandler(BaseHTTPRequestHandler):
 
     def do_POST(self) -> None:  # noqa: N802
         try:
-            if urlsplit(self.path).path != "/api/answer":
+            route = {"/api/answer": self.app.answer, "/api/rater": self.app.register,
+                     "/api/undo": self.app.undo}.get(urlsplit(self.path).path)
+            if route is None:
                 raise BadRequest(HTTPStatus.NOT_FOUND, "no such endpoint")
-            status, doc = self.app.answer(self._read_body())
+            status, doc = route(self._read_body())
             self._send_json(status, doc)
         except BadRequest as err:
             self._send_json(err.status, {"error": err.reason})

@@ -25,6 +25,12 @@ CREATE TABLE IF NOT EXISTS answers (
     UNIQUE (rater, trial)
 )
 """
+RATERS = """
+CREATE TABLE IF NOT EXISTS raters (
+    rater TEXT PRIMARY KEY,
+    created TEXT NOT NULL
+)
+"""
 
 
 @dataclass(frozen=True)
@@ -53,6 +59,7 @@ class AnswerStore:
         self._conn.execute("PRAGMA journal_mode=WAL")
         self._conn.execute("PRAGMA synchronous=FULL")
         self._conn.execute(SCHEMA)
+        self._conn.execute(RATERS)
 
     def add(self, rater: str, trial: str, choice: str, time_ms: int | None) -> bool:
         """Store and commit one answer; False (nothing changed) when the rater already
@@ -64,6 +71,38 @@ class AnswerStore:
                 "VALUES (?, ?, ?, ?, ?) ON CONFLICT (rater, trial) DO NOTHING",
                 (rater, trial, choice, time_ms, received))  # autocommit: durable on return
         return cursor.rowcount == 1
+
+    def register(self, rater: str) -> bool:
+        """Create the rater (committed); False when it already existed."""
+        created = datetime.now(UTC).isoformat(timespec="milliseconds")
+        with self._lock:
+            cursor = self._conn.execute(
+                "INSERT INTO raters (rater, created) VALUES (?, ?) ON CONFLICT DO NOTHING",
+                (rater, created))
+        return cursor.rowcount == 1
+
+    def known(self, rater: str) -> bool:
+        """Whether the rater was created or has answers (studies from before registration)."""
+        with self._lock:
+            row = self._conn.execute(
+                "SELECT 1 FROM raters WHERE rater = ? UNION SELECT 1 FROM answers WHERE "
+                "rater = ? LIMIT 1", (rater, rater)).fetchone()
+        return row is not None
+
+    def undo(self, rater: str, trial: str, window_s: float) -> bool:
+        """Delete the rater's answer to ``trial`` if it is their latest and was received less
+        than ``window_s`` seconds ago; True when it was deleted."""
+        with self._lock:
+            row = self._conn.execute(
+                "SELECT id, trial, received FROM answers WHERE rater = ? ORDER BY id DESC "
+                "LIMIT 1", (rater,)).fetchone()
+            if row is None or row[1] != trial:
+                return False
+            age = (datetime.now(UTC) - datetime.fromisoformat(row[2])).total_seconds()
+            if age > window_s:
+                return False
+            self._conn.execute("DELETE FROM answers WHERE id = ?", (row[0],))
+        return True
 
     def answered(self, rater: str) -> set[str]:
         """Trials the rater has answered."""

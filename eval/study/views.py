@@ -1,6 +1,11 @@
-"""Pictures of one reconstruction for a trial, drawn by the project renderer
-(``recon.render.scene_views``) the same way for every method: the overlay on the input image
-and a second viewpoint (the side view by default; the top view on request)."""
+"""Pictures of the two reconstructions of a trial, drawn by the project renderer the same way
+for every method: the overlay on the input image and a second viewpoint (the side view by
+default; the top view on request).
+
+The side and top views of BOTH sides share one framing, fitted around the meshes of both
+reconstructions, so depth and size compare between left and right (a reconstruction twice as
+far away looks smaller, not equally framed).
+"""
 
 from __future__ import annotations
 
@@ -25,6 +30,33 @@ def trial_panel(scene: Scene, size: int, views: Sequence[str] = DEFAULT_VIEWS) -
         raise ReconError(f"views {list(views)}; expected some of {list(VIEW_NAMES)}")
     pictures = scene_views(scene, size=size)
     return hstack([pictures[name] for name in views])
+
+
+def pair_panels(left: Scene, right: Scene, size: int, views: Sequence[str] = DEFAULT_VIEWS
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """Both sides of a trial, (H, W, 3) each; the side / top views share one framing."""
+    from recon.render import scene_views
+    from recon.render.shaded import shade
+    from recon.render.views import SIDE, TOP, VIEW_BACKGROUND, default_colours, fit_view
+
+    unknown = [v for v in views if v not in VIEW_NAMES]
+    if unknown or not views:
+        raise ReconError(f"views {list(views)}; expected some of {list(VIEW_NAMES)}")
+    scenes = (left, right)
+    pictures = [{"overlay": scene_views(sc, size=size)["overlay"]} for sc in scenes]
+    meshes = [[np.asarray(i.vertices, np.float32) for i in sc.instances] for sc in scenes]
+    if not meshes[0] + meshes[1]:
+        raise ReconError("neither side of the trial has a mesh to draw")
+    for name, rotation in (("side", SIDE), ("top", TOP)):
+        if name not in views:
+            continue
+        moved, camera = fit_view(meshes[0] + meshes[1], rotation, size)
+        parts = (moved[:len(meshes[0])], moved[len(meshes[0]):])
+        for k, sc in enumerate(scenes):
+            pictures[k][name] = shade(parts[k], [np.asarray(i.faces) for i in sc.instances],
+                                      camera, default_colours(sc), supersample=2,
+                                      background_colour=VIEW_BACKGROUND)
+    return (hstack([pictures[0][v] for v in views]), hstack([pictures[1][v] for v in views]))
 
 
 def hstack(images: list[np.ndarray]) -> np.ndarray:
