@@ -327,7 +327,8 @@ def _grouped_commands(jobs: list[Job]) -> list[str]:
                 and not any("," in v for vs in values.values() for v in vs):
             out.append(command_line(["-m", *[f"{k}={','.join(values[k])}" for k in keys]]))
         else:
-            out += [command_line(["-m", *[f"{k}={m[k]}" for k in keys]]) for m in members]
+            sweep = ["-m"] if len(unique) > 1 else []
+            out += [command_line([*sweep, *[f"{k}={m[k]}" for k in keys]]) for m in members]
     return out
 
 

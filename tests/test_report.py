@@ -21,9 +21,11 @@ from eval.report.document import representative_job
 from eval.report.plots import average_curves
 
 BIN = Path(sys.executable).parent
-SECTIONS = ("## What was run", "## Table 1: metrics per job", "## Table 3: ablations against",
-            "## τ sweep", "## Loss curves per stage", "## Initialisation vs final",
-            "## Timings", "## Failed jobs and problems", "## Metric definitions")
+SECTIONS = ("## What was run", "## Table 1: metrics per method (paired)",
+            "## Table 1 by scene kind", "## Table 2: `ours` against each baseline",
+            "## Table 3: ablations against", "## τ sweep", "## Loss curves per stage",
+            "## Gallery: the worst scenes per headline metric", "## Timings",
+            "## Failed jobs and problems", "## Metric definitions")
 FAST = ReportOptions(pictures=1, picture_size=64)
 
 
@@ -43,9 +45,12 @@ def row(text: str, label: str, section: str = "## Table 1") -> list[str]:
     return [c.strip() for c in line.strip().strip("|").split("|")]
 
 
-def t_half(values: list[float]) -> float:
-    v = np.asarray(values)
-    return stats.t.ppf(0.975, len(v) - 1) * v.std(ddof=1) / math.sqrt(len(v))
+def boot(values: list[float], low: float = 0.0, high: float = math.inf) -> str:
+    """The percentile bootstrap interval as the report prints it (naive reference)."""
+    v = np.asarray(values, float)
+    means = v[np.random.default_rng(0).integers(0, len(v), size=(2000, len(v)))].mean(1)
+    a, b = np.percentile(means, [2.5, 97.5])
+    return f"[{max(a, low):.3g}, {min(b, high):.3g}]"
 
 
 def test_every_section_is_there_with_the_command_and_versions(built):
@@ -57,41 +62,47 @@ def test_every_section_is_there_with_the_command_and_versions(built):
     assert "- jobs: 5 (3 ok, 1 partial, 1 failed)" in text
     assert "- τ (occlusion.iou_threshold): 0.1, 0.3" in text
     assert "- code version: 0.1.0+toy" in text and "| torch | 2.13.0+cpu |" in text
-    assert "Student-t" in text
+    assert "percentile bootstrap" in text
 
 
-def test_table1_shows_mean_ci_n_and_bolds_the_best(built):
+def test_table1_is_paired_with_n_bootstrap_intervals_and_the_best_bold(built):
     _, _, text = built
+    table = text.split("## Table 1: metrics per method")[1].split("\n## ")[0]
+    # Only the full jobs (τ 0.3 and 0.1) are compared; each column over common scenes.
+    assert "no_depth" not in table
+    assert row(text, "*n (paired scenes)*") == ["*n (paired scenes)*", "3", "3", "0", "2", "3",
+                                               "3", "0", "0", "3"]
     cells = row(text, "ours / full / τ=0.3")
-    # columns: label, E_H-col, E_H-depth, E_HO-col, E_HO-depth, PCDR, trans, rot, v2v
-    assert cells[1] == f"20 ± {t_half([10, 20, 30]):.2g} (n=3)"
-    assert cells[2] == "5 ± 0 (n=3)"
-    assert cells[4] == f"3 ± {t_half([2, 4]):.2g} (n=2)"  # one scene without a value
+    # columns: label, E_H-col, E_H-depth, E_HO-col, E_HO-depth, PCDR, trans, rot, rot_sym, v2v
+    assert cells[1] == f"**20** {boot([10, 20, 30], 0, 100)}"
+    assert cells[2] == "**5** [5, 5]"
+    assert cells[4] == f"**3** {boot([2, 4], 0, 100)}"  # s1 has no value: paired over s0, s2
     assert cells[3] == "n/a" and cells[7] == "n/a"  # never 0
-    best = row(text, "ours / no_depth / τ=0.1")  # the partial job: lowest errors, best PCDR
-    assert best[1].startswith("**3**") and best[5].startswith("**92.5**")
-    assert best[4] == "**1** (n=1)"  # a single value has no interval
-    assert not any(c.startswith("**") for c in cells[1:])
-    worst = row(text, "ours / no_depth / τ=0.3")
-    assert worst[5] == f"60 ± {t_half([50, 60, 70]):.2g} (n=3)"
+    other = row(text, "ours / full / τ=0.1")
+    assert other[4] == "**3** [3, 3]" and other[1] == f"22 {boot([12, 22, 32], 0, 100)}"
+    assert cells[5] == f"**90** {boot([80, 90, 100], 0, 100)}"  # PCDR: higher is better
+    assert boot([80, 90, 100], 0, 100).endswith("100]")  # clipped at 100, never above
 
 
 def test_table3_gives_paired_deltas_and_the_automatic_proxy_score(built):
     sweep, report, text = built
     (line,) = [ln for ln in text.splitlines() if ln.startswith("| ours | 0.3 | no_depth |")]
     cells = [c.strip() for c in line.strip().strip("|").split("|")]
-    assert cells[3] == "+30 ± 0 (n=3)" and cells[7] == "-30 ± 0 (n=3)"
+    assert cells[3] == "+30 [30, 30] (n=3)" and cells[7] == "-30 [-30, -30] (n=3)"
     assert cells[5] == "n/a"
     z = stats.norm.ppf(0.975)
     low = (1 + z * z / 6 - z * math.sqrt(z * z / 36)) / (1 + z * z / 3)  # Wilson, 3 of 3
-    assert cells[12:] == ["100.0", f"[{100 * low:.1f}, 100.0]", "3 (3/0/0)", "0.25"]
+    # Ground truth exists, so the judge decides by the ground-truth errors, never E-metrics.
+    assert cells[12:] == ["proxy:ground-truth", "100.0", f"[{100 * low:.1f}, 100.0]",
+                          "3 (3/0/0)", "0.25"]
     partial = [ln for ln in text.splitlines() if ln.startswith("| ours | 0.1 | no_depth |")]
-    assert "-14 ± " in partial[0] and "(n=2)" in partial[0] and "| 2 (0/0/2) |" in partial[0]
+    assert "-14 [" in partial[0] and "(n=2)" in partial[0] and "| 2 (0/0/2) |" in partial[0]
     assert "AUTOMATIC" in text and "proxy judge, not people" in text
+    assert "### Table 3a: the paper's ablations" in text and "No extra ablations" in text
     (responses,) = [f for f in report.files if f.suffix == ".csv"]
     read = read_responses(responses)
     assert len(read.responses) == 5 and not read.problems
-    assert all(r.automatic and r.rater == "proxy:E-metrics" for r in read.responses)
+    assert all(r.automatic and r.rater == "proxy:ground-truth" for r in read.responses)
 
 
 def test_failed_job_and_failed_scene_are_named_with_their_errors(built):
@@ -105,7 +116,8 @@ def test_every_picture_is_a_relative_link_to_an_existing_png(built):
     _, report, text = built
     links = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text)
     assert {Path(p).name for p in links} == {"tau_sweep.png", "loss_humans.png",
-                                             "loss_joint.png", "scene_s0.png", "scene_s1.png"}
+                                             "loss_joint.png", "scene_s0.png", "scene_s1.png",
+                                             "scene_s2.png"}
     for link in links:
         assert not Path(link).is_absolute() and link.startswith("report_files/")
         png = report.path.parent / link
@@ -178,7 +190,7 @@ def test_a_job_without_status_json_still_reports_from_its_folders(tmp_path):
     report = write_report(sweep, tmp_path / "my report.md", FAST)
     text = report.path.read_text()
     assert f"{job / 'status.json'}: missing" in text
-    assert row(text, "ours / full / τ=0.3")[1] == f"20 ± {t_half([10, 20, 30]):.2g} (n=3)"
+    assert row(text, "ours / full / τ=0.3")[1] == f"20 {boot([10, 20, 30], 0, 100)}"
     links = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text)
     assert "my%20report_files/scene_s0.png" in links
     assert (tmp_path / "my report_files" / "scene_s0.png").is_file()

@@ -109,17 +109,20 @@ def test_mesh_topology_is_logged_once_then_positions_every_log_every(recording):
     temporal_rows = sum(rows for static, _, rows in chunks if not static)
     assert static_rows == 1
     assert temporal_rows == 1 + ITERATIONS // 2  # the init, then every 2nd iteration
-    assert all({"step", "iteration"} <= timelines for static, timelines, _ in chunks
-               if not static)
+    assert all("step" in timelines for static, timelines, _ in chunks if not static)
+    assert any("humans_iteration" in timelines for static, timelines, _ in chunks)
 
 
-def test_each_loss_term_is_a_series_on_iteration_and_step(recording):
+def test_each_loss_term_is_a_series_on_its_stage_timeline_and_step(recording):
     chunks = read_chunks(recording.written[0])
     expected = {"/losses/humans/collision": ITERATIONS, "/losses/humans/depth": ITERATIONS,
                 "/losses/joint/occ_sil": 3}
     for entity, rows in expected.items():
+        stage = entity.split("/")[2]
+        other = "joint" if stage == "humans" else "humans"
         assert sum(r for _, _, r in chunks[entity]) == rows
-        assert all({"step", "iteration"} <= tl for _, tl, _ in chunks[entity])
+        assert all({"step", f"{stage}_iteration"} <= tl for _, tl, _ in chunks[entity])
+        assert not any(f"{other}_iteration" in tl for _, tl, _ in chunks[entity])
     assert sum(r for _, _, r in chunks["/stage"]) == 2  # one marker where each stage starts
 
 
@@ -197,5 +200,6 @@ def test_blueprint_has_a_plot_per_stage_and_a_view_per_subset():
     origins = view_origins(build_blueprint(["humans", "joint"],
                                            ["objects/o1/subset_1"]).root_container)
     assert origins == {"world": "3D", "world/camera": "2D", "losses/humans": "TimeSeries",
-                       "losses/joint": "TimeSeries", "objects/o1/subset_1": "2D"}
+                       "losses/joint": "TimeSeries", "objects/o1/subset_1": "2D",
+                       "metrics": "TextDocument", "annotations": "TextLog"}
     assert view_origins(build_blueprint().root_container)["losses"] == "TimeSeries"
