@@ -40,13 +40,16 @@ def main() -> int:
     cmd = ["/usr/bin/time", "-v", str(BIN / "recon-run"), f"hydra.run.dir={out}",
            *args.overrides]
     done = subprocess.run(cmd, cwd=work, env=env, capture_output=True, text=True)
+    (work / "time.txt").write_text(done.stderr[-4000:])  # /usr/bin/time -v's report, kept
     if done.returncode != 0:
         print(done.stdout[-2000:] + done.stderr[-4000:], file=sys.stderr)
         return 1
     wall = re.search(r"Elapsed \(wall clock\) time.*: (\S+)", done.stderr).group(1)
     rss_kb = int(re.search(r"Maximum resident set size \(kbytes\): (\d+)", done.stderr).group(1))
     status = json.loads((out / "status.json").read_text())
-    ok = [s for s in status["scenes"] if s["status"] == "ok"]
+    scenes = status["scenes"]
+    scenes = list(scenes.values()) if isinstance(scenes, dict) else scenes
+    ok = [s for s in scenes if s["status"] == "ok"]
     stages: dict[str, list[float]] = {}
     for scene in ok:
         for stage, seconds in (scene.get("stages") or {}).items():
@@ -54,7 +57,7 @@ def main() -> int:
     print(f"recon-run {' '.join(args.overrides)} with an empty RECON_CACHE_DIR "
           f"(ANNY_CACHE_DIR={os.environ.get('ANNY_CACHE_DIR', 'default')}, warm)")
     print(f"  wall clock: {wall}   peak RSS: {rss_kb / 1024:.0f} MiB")
-    print(f"  job: {status['seconds']:.1f} s for {len(ok)}/{len(status['scenes'])} ok scenes")
+    print(f"  job: {status['seconds']:.1f} s for {len(ok)}/{len(scenes)} ok scenes")
     for stage, values in stages.items():
         print(f"  stage {stage}: mean {sum(values) / len(values):.2f} s per scene")
     size = sum(p.stat().st_size for p in cache.rglob("*") if p.is_file()) / 1e6

@@ -5,10 +5,11 @@ so its outcome — the final parameters and the loss history — is stored under
 of exactly those. Jobs of a sweep that reach a stage with the same inputs (the human stage
 does not depend on τ; ablations of one stage leave the others' inputs unchanged) reuse it.
 A reused stage replays its loss history to the tracker, so recordings stay complete: the
-meshes the stage handed to the tracker (every ``log_every`` iterations) are stored with the
-result and replayed at their iterations, and the final meshes are recomputed from the restored
-state. The stage record's ``meta`` (e.g. the depth-search choices) is stored too, and a reused
-record says ``meta["cached"] = True`` so its time is never taken for the stage's.
+meshes the stage handed to the tracker (every ``log_every`` iterations, at most
+``MAX_SNAPSHOTS`` of them) are stored with the result and replayed at their iterations, and
+the final meshes are recomputed from the restored state. The stage record's ``meta`` (e.g.
+the depth-search choices) is stored too, and a reused record says ``meta["cached"] = True``
+so its time is never taken for the stage's.
 """
 
 from __future__ import annotations
@@ -71,13 +72,25 @@ def stage_key(name: str, people: list[Person], objects: list[ObjectFit], camera,
     return content_key(*parts)
 
 
+MAX_SNAPSHOTS = 6  # meshes of a stage kept for replay (evenly spread over those logged)
+
+
 def _state(people: list[Person], objects: list[ObjectFit], record: StageRecord,
            snapshots: dict[int, dict[str, np.ndarray]]) -> dict:
+    """The stage's outcome as arrays; logged meshes are kept as float16 offsets from the final
+    state (a few mm at most for a replay), at most MAX_SNAPSHOTS of them."""
     out: dict[str, np.ndarray] = {"seconds": np.array(record.seconds),
                                   "meta": np.array(json.dumps(record.meta, default=float))}
-    for it, meshes in snapshots.items():
-        for instance, vertices in meshes.items():
-            out[f"mesh/{it}/{instance}"] = np.asarray(vertices, dtype=np.float32)
+    final = final_meshes(people, objects)
+    logged = sorted(snapshots)
+    if len(logged) > MAX_SNAPSHOTS:
+        picks = np.unique(np.linspace(0, len(logged) - 1, MAX_SNAPSHOTS).round().astype(int))
+        logged = [logged[i] for i in picks]
+    for it in logged:
+        for instance, vertices in snapshots[it].items():
+            if instance in final and np.shape(vertices) == final[instance].shape:
+                offset = np.asarray(vertices, np.float32) - final[instance]
+                out[f"mesh/{it}/{instance}"] = offset.astype(np.float16)
     for k, p in enumerate(people):
         for name in _PERSON_PARAMS:
             out[f"p{k}/{name}"] = getattr(p, name).detach().cpu().numpy()
@@ -109,13 +122,16 @@ def _restore(data: dict, people: list[Person], objects: list[ObjectFit], name: s
     return record
 
 
-def stored_meshes(data: dict) -> dict[int, dict[str, np.ndarray]]:
-    """iteration -> instance id -> (V, 3) vertices the stage logged when it ran."""
+def stored_meshes(data: dict, final: dict[str, np.ndarray]) -> dict[int, dict[str, np.ndarray]]:
+    """iteration -> instance id -> (V, 3) vertices the stage logged when it ran (from their
+    stored offsets to the ``final`` meshes)."""
     out: dict[int, dict[str, np.ndarray]] = {}
     for key, values in data.items():
         if key.startswith("mesh/"):
             _, it, instance = key.split("/", 2)
-            out.setdefault(int(it), {})[instance] = np.asarray(values)
+            if instance in final:
+                out.setdefault(int(it), {})[instance] = (
+                    final[instance] + np.asarray(values, np.float32))
     return out
 
 
@@ -157,7 +173,8 @@ def run_stage(name: str, run: Callable[[IterationCallback | None], StageRecord],
     record = _restore(data, people, objects, name, timer.seconds)
     record.meta.update({"cached": True, "computed_seconds": float(data["seconds"])})
     if callback is not None:
-        replay(name, record, stored_meshes(data), final_meshes(people, objects), callback)
+        final = final_meshes(people, objects)
+        replay(name, record, stored_meshes(data, final), final, callback)
     return record
 
 

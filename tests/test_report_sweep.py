@@ -87,6 +87,7 @@ def test_every_command_of_both_sweeps_is_listed(report):
     head = section(text, "## What was run")
     assert "tracker=none method=ours ablation=no_depth\n" in head  # the last sweep
     assert re.search(r"recon-run -m .*method=independent,ours,phosa", head)  # the first
+    assert "recon-report " in head and "--pictures 1" in head
 
 
 def test_table1_is_paired_with_n_over_the_common_scenes(report):

@@ -10,6 +10,7 @@ linked by relative paths, so the report and its folder can be moved together.
 from __future__ import annotations
 
 import argparse
+import shlex
 import sys
 
 from eval.report.document import ReportOptions, write_report
@@ -50,8 +51,9 @@ def main(argv: list[str] | None = None) -> int:
         print("recon-report: error: --pictures must be >= 0 and --picture-size >= 8 "
               f"(got {args.pictures}, {args.picture_size})", file=sys.stderr)
         return 2
+    shown = sys.argv[1:] if argv is None else argv
     options = ReportOptions(args.pictures, args.picture_size, args.judge, args.seed,
-                            tuple(args.study))
+                            tuple(args.study), shlex.join(["recon-report", *shown]))
     try:
         report = write_report(args.sweep, args.output, options)
     except ReconError as err:

@@ -29,6 +29,7 @@ class ReportOptions:
     judge_basis: str = "auto"  # see eval.report.judge (auto: ground truth where it exists)
     seed: int = 0  # side assignment of the proxy-judge trials
     studies: tuple[str, ...] = ()  # study folders whose people's answers go into Table 2
+    command: str | None = None  # the recon-report command line, listed with the run commands
 
 
 @dataclass(frozen=True)
@@ -69,7 +70,7 @@ def _joined(values: set, limit: int | None = None) -> str:
     return ", ".join(shown) if shown else "n/a"
 
 
-def header(sweep: SweepTable, generated: str) -> str:
+def header(sweep: SweepTable, generated: str, command: str | None = None) -> str:
     jobs = sweep.jobs
     states = {s: sum(j.status == s for j in jobs) for s in ("ok", "partial", "failed")}
     other = len(jobs) - sum(states.values())
@@ -87,8 +88,8 @@ def header(sweep: SweepTable, generated: str) -> str:
              f"- code version: {_joined({j.code_version for j in jobs})}", "",
              "Command line" + ("s" if len(sweep.commands) > 1 else "") +
              " that made these jobs (Hydra's multirun.yaml for the last sweep into the folder, "
-             "each job's saved overrides for the others):", "", "```sh", *sweep.commands,
-             "```", ""]
+             "each job's saved overrides for the others) and this report:", "", "```sh",
+             *sweep.commands, *([command] if command else []), "```", ""]
     versions: dict[str, set] = {}
     for j in jobs:
         for package, version in j.versions.items():
@@ -233,7 +234,7 @@ def write_report(sweep_path: str | Path, output: str | Path | None = None,
     problems = list(sweep.problems)
     job = representative_job(sweep)
     generated = datetime.now().astimezone().isoformat(timespec="seconds")
-    parts = [header(sweep, generated),
+    parts = [header(sweep, generated, options.command),
              "## Table 1: metrics per method (paired)\n\n" + tables.table1(sweep),
              "## Table 1 by scene kind\n\n" + tables.kind_blocks(sweep),
              _versus_section(sweep, folder, options, files),

@@ -1,7 +1,9 @@
-"""The report's tables: Table-1 style metrics per job, timings, jobs and failures.
+"""The report's tables: Table 1 (paired over common scenes, and per scene kind), timings
+(cache hits apart), jobs and failures.
 
 Every table is markdown text built from a :class:`eval.aggregate.SweepTable`; a metric
-without any value is ``n/a``, never 0.
+without any value is ``n/a``, never 0. Table 1 is paired: a column's means are all taken over
+the scenes where every compared job has a value, so they compare (n in the table).
 """
 
 from __future__ import annotations
