@@ -159,6 +159,7 @@ def _loss_section(job: Job | None, folder: Path, files: list[Path],
              "(points under it drawn on the floor as ▽, counted in the title); values ≤ 0 not "
              "drawn.", ""]
     quiet = []
+    colours = plots.term_colours(sorted({t for rs in histories.values() for h in rs for t in h}))
     for stage, records in histories.items():
         curves = plots.average_curves(stage, records)
         drawn = curves.drawable()
@@ -168,7 +169,7 @@ def _loss_section(job: Job | None, folder: Path, files: list[Path],
                          else stage)
             continue
         path = folder / f"loss_{plots.safe_name(stage)}.png"
-        plots.loss_plot(curves, path)
+        plots.loss_plot(curves, path, colours)  # a term keeps its colour in every stage
         files.append(path)
         text += [f"![loss curves of stage {stage}]({_link(path, folder.parent)})", ""]
         if flat:

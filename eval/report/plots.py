@@ -151,14 +151,15 @@ def loss_floor(curves: StageCurves) -> float:
     return max(float(positive.min()), float(positive.max()) * 10.0 ** -FLOOR_DECADES)
 
 
-def loss_plot(curves: StageCurves, path: Path) -> int:
+def loss_plot(curves: StageCurves, path: Path,
+              colours: dict[str, tuple[float, float, float, float]] | None = None) -> int:
     """One stage's terms against iteration on a log y axis clipped at :func:`loss_floor`;
     values <= 0 are not drawn, values below the floor sit on it (open markers). Returns how
     many points were clipped."""
     fig = new_figure((6.4, 3.8))
     ax = fig.subplots()
     drawn = curves.drawable()
-    colours = term_colours(drawn)
+    colours = {**term_colours(drawn), **(colours or {})}
     floor = loss_floor(curves) if drawn else 1.0
     clipped = 0
     for term in drawn:
