@@ -4,12 +4,18 @@ A stage is deterministic given its inputs (meshes, poses, masks, camera) and its
 so its outcome — the final parameters and the loss history — is stored under a content key
 of exactly those. Jobs of a sweep that reach a stage with the same inputs (the human stage
 does not depend on τ; ablations of one stage leave the others' inputs unchanged) reuse it.
-A reused stage replays its loss history to the tracker, so recordings stay complete.
+A reused stage replays its loss history to the tracker, so recordings stay complete: the
+meshes the stage handed to the tracker (every ``log_every`` iterations, at most
+``MAX_SNAPSHOTS`` of them) are stored with the result and replayed at their iterations, and
+the final meshes are recomputed from the restored state. The stage record's ``meta`` (e.g.
+the depth-search choices) is stored too, and a reused record says ``meta["cached"] = True``
+so its time is never taken for the stage's.
 """
 
 from __future__ import annotations
 
 import hashlib
+import json
 from collections.abc import Callable
 from functools import lru_cache
 from pathlib import Path
@@ -66,8 +72,25 @@ def stage_key(name: str, people: list[Person], objects: list[ObjectFit], camera,
     return content_key(*parts)
 
 
-def _state(people: list[Person], objects: list[ObjectFit], record: StageRecord) -> dict:
-    out: dict[str, np.ndarray] = {"seconds": np.array(record.seconds)}
+MAX_SNAPSHOTS = 6  # meshes of a stage kept for replay (evenly spread over those logged)
+
+
+def _state(people: list[Person], objects: list[ObjectFit], record: StageRecord,
+           snapshots: dict[int, dict[str, np.ndarray]]) -> dict:
+    """The stage's outcome as arrays; logged meshes are kept as float16 offsets from the final
+    state (a few mm at most for a replay), at most MAX_SNAPSHOTS of them."""
+    out: dict[str, np.ndarray] = {"seconds": np.array(record.seconds),
+                                  "meta": np.array(json.dumps(record.meta, default=float))}
+    final = final_meshes(people, objects)
+    logged = sorted(snapshots)
+    if len(logged) > MAX_SNAPSHOTS:
+        picks = np.unique(np.linspace(0, len(logged) - 1, MAX_SNAPSHOTS).round().astype(int))
+        logged = [logged[i] for i in picks]
+    for it in logged:
+        for instance, vertices in snapshots[it].items():
+            if instance in final and np.shape(vertices) == final[instance].shape:
+                offset = np.asarray(vertices, np.float32) - final[instance]
+                out[f"mesh/{it}/{instance}"] = offset.astype(np.float16)
     for k, p in enumerate(people):
         for name in _PERSON_PARAMS:
             out[f"p{k}/{name}"] = getattr(p, name).detach().cpu().numpy()
@@ -94,7 +117,30 @@ def _restore(data: dict, people: list[Person], objects: list[ObjectFit], name: s
     for key, values in data.items():
         if key.startswith("history/"):
             record.history[key.split("/", 1)[1]] = [float(v) for v in values]
+    if "meta" in data:
+        record.meta = dict(json.loads(str(data["meta"])))
     return record
+
+
+def stored_meshes(data: dict, final: dict[str, np.ndarray]) -> dict[int, dict[str, np.ndarray]]:
+    """iteration -> instance id -> (V, 3) vertices the stage logged when it ran (from their
+    stored offsets to the ``final`` meshes)."""
+    out: dict[int, dict[str, np.ndarray]] = {}
+    for key, values in data.items():
+        if key.startswith("mesh/"):
+            _, it, instance = key.split("/", 2)
+            if instance in final:
+                out.setdefault(int(it), {})[instance] = (
+                    final[instance] + np.asarray(values, np.float32))
+    return out
+
+
+def final_meshes(people: list[Person], objects: list[ObjectFit]) -> dict[str, np.ndarray]:
+    """instance id -> (V, 3) camera-frame vertices of the current state."""
+    with torch.no_grad():
+        out = {p.id: p.world("full").cpu().numpy() for p in people}
+        out.update({o.id: o.world().cpu().numpy() for o in objects})
+    return out
 
 
 def run_stage(name: str, run: Callable[[IterationCallback | None], StageRecord],
@@ -106,20 +152,40 @@ def run_stage(name: str, run: Callable[[IterationCallback | None], StageRecord],
         return run(callback)
     key = stage_key(name, people, objects, camera, settings)
     computed: list[StageRecord] = []
+    snapshots: dict[int, dict[str, np.ndarray]] = {}
+
+    def keep(stage: str, it: int, terms: dict[str, float],
+             meshes: dict[str, np.ndarray] | None) -> None:
+        if meshes:
+            snapshots[it] = {k: np.asarray(v) for k, v in meshes.items()}
+        if callback is not None:
+            callback(stage, it, terms, meshes)
 
     def compute() -> dict[str, np.ndarray]:
-        record = run(callback)
+        record = run(keep if callback is not None else None)
         computed.append(record)
-        return _state(people, objects, record)
+        return _state(people, objects, record, snapshots)
 
     with Timer() as timer:
         data = cache.get_or_compute(f"stage_{name}", key, compute)
     if computed:
         return computed[0]
     record = _restore(data, people, objects, name, timer.seconds)
-    record.meta = {"cached": True, "computed_seconds": float(data["seconds"])}
+    record.meta.update({"cached": True, "computed_seconds": float(data["seconds"])})
     if callback is not None:
-        terms = list(record.history)
-        for it in range(len(record.history[terms[0]]) if terms else 0):
-            callback(name, it, {t: record.history[t][it] for t in terms}, None)
+        final = final_meshes(people, objects)
+        replay(name, record, stored_meshes(data, final), final, callback)
     return record
+
+
+def replay(name: str, record: StageRecord, meshes: dict[int, dict[str, np.ndarray]],
+           final: dict[str, np.ndarray], callback: IterationCallback) -> None:
+    """Hand a reused stage's history to ``callback`` as if it ran: the stored meshes at their
+    iterations, the final state's meshes at the last one (also when none were stored)."""
+    terms = list(record.history)
+    count = len(record.history[terms[0]]) if terms else 0
+    for it in range(count):
+        logged = final if it == count - 1 else meshes.get(it)
+        callback(name, it, {t: record.history[t][it] for t in terms}, logged)
+    if count == 0 and final:
+        callback(name, 0, {}, final)
