@@ -53,6 +53,7 @@ class SceneInput:
     camera: Camera
     gt: Scene | None
     humans: list[HumanInit]
+    body_model: str = "anny"  # the body model the humans file's parameters are for
 
 
 @dataclass
@@ -99,7 +100,8 @@ def load_scene_input(folder: str | Path, assume_default_focal: bool = False) -> 
     if size and (size.get("width"), size.get("height")) != (camera.width, camera.height):
         raise input_error(folder / "init" / "humans.json", "image", size,
                           f"width {camera.width} and height {camera.height} (the input image)")
-    return SceneInput(folder.name, folder, image, camera, gt, humans)
+    return SceneInput(folder.name, folder, image, camera, gt, humans,
+                      str(header.get("body_model") or "anny"))
 
 
 def resolve_device(name: str) -> torch.device:

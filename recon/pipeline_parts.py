@@ -118,17 +118,26 @@ def match_people(humans, detections) -> dict[str, int]:
 
 
 def build_people(inp, detections, model, device) -> list[Person]:
-    """Pose each regressor output and place it at depth f / sigma."""
+    """Pose each regressor output and place it at depth f / sigma; the people must be for
+    the run's body model (anny bones and phenotypes, or SMPL / SMPL-X joints and betas)."""
     import roma
 
     from recon.bodies import BodyParams
 
+    body_model = getattr(inp, "body_model", "anny")
+    if inp.humans and body_model != model.name:
+        raise ReconError(f"{inp.folder / 'init' / 'humans.json'}: field 'body_model' is "
+                         f"'{body_model}' but the run uses body={model.name}; run with "
+                         f"body={body_model}" + (" body.model_path=FILE"
+                                                 if body_model == "smplx" else ""))
     matches = match_people(inp.humans, detections)
+    defaults = model.rest_params(1).phenotype[0].tolist()  # anny 0.5, smplx betas 0
     people = []
     for h in inp.humans:
         names = model.phenotype_names
-        phen = torch.tensor([[h.phenotype.get(n, 0.5) for n in names]], dtype=torch.float32,
-                            device=device)
+        phen = torch.tensor([[h.phenotype.get(n, d) for n, d in zip(names, defaults,
+                                                                     strict=True)]],
+                            dtype=torch.float32, device=device)
         pose = model.pose_from_dict({k: torch.tensor(v, dtype=torch.float32)
                                      for k, v in h.pose.items()})
         with torch.no_grad():

@@ -94,11 +94,21 @@ class AnnyBody:
         self._keypoints = anny.KeypointsRegressor.coco(self._full, labels=list(COCO_KEYPOINT_NAMES))
         self._to_body = torch.tensor(ANNY_TO_BODY, dtype=dtype, device=self.device)
         self.bone_names: tuple[str, ...] = tuple(self._full.bone_labels)
+        self.bone_parents: tuple[int, ...] = tuple(int(p) for p in self._full.bone_parents)
         self.phenotype_names: tuple[str, ...] = tuple(self._full.phenotype_labels)
         self.keypoint_names = COCO_KEYPOINT_NAMES
         self.faces = self._full.get_triangular_faces().to(self.device)
         self.proxy_faces = self._proxy.get_triangular_faces().to(self.device)
         self.part_vertices, self.proxy_part_vertices = self._derive_parts()
+
+    def keypoint_regressor(self, labels: list[str]):
+        """anny's shipped COCO keypoint regressor for ``labels`` (COCO-17 plus
+        ``left/right_big_toe``, ``left/right_small_toe``, ``left/right_heel``): a callable
+        (B, V, 3) full-mesh vertices in any frame -> (B, K, 3) keypoints in that frame."""
+        import anny
+
+        regressor = anny.KeypointsRegressor.coco(self._full, labels=list(labels))
+        return lambda vertices: regressor({"vertices": vertices})
 
     # -- parameters -----------------------------------------------------------------------
 

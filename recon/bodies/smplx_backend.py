@@ -95,6 +95,24 @@ class SmplxBody:
         self.part_vertices = self._derive_parts()
         self.proxy_part_vertices = self.part_vertices
 
+    def native_origin(self, betas: torch.Tensor) -> torch.Tensor:
+        """(B, 3) the rest-pose pelvis of ``betas`` (B, P) in the model's native frame: the
+        body-frame origin, and the point smplx's global orientation turns about (an smplx
+        ``transl`` t puts it at ``native_origin + t``)."""
+        betas = betas.to(self.device, self.dtype)
+        shaped = self._model.v_template + torch.einsum(
+            "bl,vcl->bvc", betas, self._model.shapedirs[..., : betas.shape[1]])  # (B, V, 3)
+        return torch.einsum("v,bvc->bc", self._model.J_regressor[0], shaped)
+
+    @property
+    def hand_pose_mean(self) -> torch.Tensor | None:
+        """(30, 3) native-frame axis-angle that SMPL-X adds to the left then right hand
+        pose (``flat_hand_mean=False``); None for SMPL."""
+        if self.model_type != "smplx":
+            return None
+        mean = torch.cat([self._model.left_hand_mean, self._model.right_hand_mean])
+        return mean.reshape(30, 3).to(self.device, self.dtype)
+
     def rest_params(self, batch_size: int = 1) -> BodyParams:
         kw = dict(dtype=self.dtype, device=self.device)
         return BodyParams(

@@ -15,6 +15,21 @@ writes a simulated one, and a user can write a real regressor's output the same 
         "rotation": [ax, ay, az],           # global orientation, camera frame, axis-angle
         "camera": {"sigma": s, "tx": tx, "ty": ty}}]}
 
+``body_model`` says which body the parameters are for; the run's ``body`` must be the same:
+
+- ``"anny"``: ``pose`` keys are anny bone names, ``phenotype`` keys anny's phenotypes
+  (gender, age, muscle, weight, height, proportions; a missing one is 0.5);
+- ``"smplx"``: ``pose`` keys are the SMPL joint names (``left_hip`` ... ``right_hand``) or
+  SMPL-X's (``smplx.joint_names.JOINT_NAMES[:55]``) with the pelvis's rotation in
+  ``rotation``, ``phenotype`` keys ``beta0`` ... ``beta9`` (a missing one is 0); run with
+  ``body=smplx body.model_path=`` the same model file.
+
+In both, each rotation is relative to the parent bone with its axis in body-frame axes at
+rest (see ``recon.bodies``), and bones left out stay at rest. ``extra`` is free-form; the
+regressor readers (``recon.inputs.regressors``) record there the file and format a person
+came from and the focal length its metric output assumed (``f_assumed``). Files written
+before ``body_model`` existed are anny files.
+
 The weak-perspective camera is in pixels: a point x of the posed, rotated body (metres, body
 origin) projects to ``u = sigma * (x_x + tx) + cx``, ``v = sigma * (x_y + ty) + cy``. Under
 the pinhole camera of focal length f this is the body placed at translation

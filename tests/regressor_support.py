@@ -1,0 +1,136 @@
+"""Regressor output files written from the facts of each format (no third-party files), and
+benchmark-like anny people to write into them."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import roma
+import torch
+
+from recon.bodies import BodyParams, pose_preset
+from recon.data.templates import PHENOTYPE_RANGES
+from recon.inputs.regressors.joint_sets import (
+    ANNY_KEYPOINTS,
+    OPENPOSE_NAMES,
+    ROMP_71,
+    ROMP_NAMES,
+)
+from recon.inputs.regressors.romp import romp_camera
+
+# anny bone heads standing in for the ROMP joints that the reader does not use.
+ROMP_BONES = {
+    "Pelvis_SMPL": "root", "L_Hip_SMPL": "upperleg01.L", "R_Hip_SMPL": "upperleg01.R",
+    "Spine_SMPL": "spine04", "Thorax_SMPL": "spine02", "Thorax_up_SMPL": "spine01",
+    "L_Toe_SMPL": "toe1-1.L", "R_Toe_SMPL": "toe1-1.R", "Neck": "neck01",
+    "L_Collar": "clavicle.L", "R_Collar": "clavicle.R", "Jaw": "head", "L_Hand": "finger3-1.L",
+    "R_Hand": "finger3-1.R", "Neck_LSP": "neck02", "Head_top": "head", "Pelvis": "root",
+    "Thorax_MPII": "spine01", "Spine_H36M": "spine03", "Jaw_H36M": "head", "Head": "head",
+}  # fmt: skip
+
+
+@dataclass
+class Source:
+    """N posed anny people in the camera frame and their parameters."""
+
+    params: BodyParams
+    vertices: torch.Tensor  # (N, V, 3)
+    joints: torch.Tensor  # (N, J, 3)
+    keypoints: torch.Tensor  # (N, 23, 3)
+
+
+def benchmark_people(model, presets: list[str], depths: list[float], seed: int = 0) -> Source:
+    """People as the benchmark draws them: a preset pose with 0.05 rad noise per posed bone,
+    phenotypes from the benchmark's ranges, turned by a yaw, side by side at ``depths``."""
+    rng = np.random.default_rng(seed)
+    poses, phens, rots, trans = [], [], [], []
+    for k, (name, z) in enumerate(zip(presets, depths, strict=True)):
+        pose = {b: tuple(float(a) + rng.normal(0, 0.05) for a in v)
+                for b, v in pose_preset(name).items()}
+        poses.append(model.pose_from_dict({b: torch.tensor(v) for b, v in pose.items()}))
+        phen = {n: float(rng.uniform(*r)) for n, r in PHENOTYPE_RANGES.items()}
+        phens.append([phen[n] for n in model.phenotype_names])
+        rots.append([0.0, float(rng.uniform(-0.6, 0.6)), 0.0])
+        trans.append([(k - (len(presets) - 1) / 2) * 0.9, 0.3, z])
+    params = BodyParams(pose=torch.cat(poses), phenotype=torch.tensor(phens),
+                        rotation=torch.tensor(rots), translation=torch.tensor(trans))
+    regress = model.keypoint_regressor(list(ANNY_KEYPOINTS))
+    with torch.no_grad():
+        body = model(params, proxy=False)
+        keypoints = regress(body.vertices)
+    return Source(params, body.vertices, body.joints, keypoints)
+
+
+def romp_joints(model, source: Source) -> np.ndarray:
+    """(N, 71, 3) camera-frame joints in ROMP's layout: the 23 keypoint slots from anny's
+    keypoints, the rest from anny bone heads (or the nearest keypoint)."""
+    n = len(source.keypoints)
+    out = np.zeros((n, 71, 3))
+    keys = source.keypoints.double().numpy()
+    joints = source.joints.double().numpy()
+    for name, bone in ROMP_BONES.items():
+        out[:, ROMP_NAMES.index(name)] = joints[:, model.bone_names.index(bone)]
+    for i, slot in enumerate(ROMP_71):
+        out[:, slot] = keys[:, i]
+    for slot in range(71):  # hands, knuckles, H36M: the wrist or pelvis
+        if not out[:, slot].any():
+            out[:, slot] = keys[:, 9] if slot < 54 else joints[:, 0]
+    return out
+
+
+def write_romp(path, model, source: Source, width: int, height: int, fmt: str = "romp",
+               verts: np.ndarray | None = None, thetas: np.ndarray | None = None,
+               betas: np.ndarray | None = None, cam_trans: np.ndarray | None = None) -> None:
+    """A ROMP / BEV ``results`` npz: camera-frame joints minus ``cam_trans`` (the pelvis by
+    default), their pixels under ROMP's camera, SMPL parameters (zeros by default)."""
+    camera = romp_camera(width, height)
+    joints = romp_joints(model, source) if source is not None else None
+    n = len(joints) if joints is not None else len(thetas)
+    if cam_trans is None:
+        cam_trans = source.params.translation.double().numpy()
+    results = {
+        "smpl_thetas": np.zeros((n, 72)) if thetas is None else thetas,
+        "smpl_betas": np.zeros((n, 11 if fmt == "bev" else 10)) if betas is None else betas,
+        "cam_trans": cam_trans, "center_confs": np.full((n, 1), 0.9),
+        "cam": np.tile([1.0, 0.0, 0.0], (n, 1)),
+    }
+    if joints is not None:
+        pix = camera.f * joints[..., :2] / joints[..., 2:] + [camera.cx, camera.cy]
+        results |= {"joints": joints - cam_trans[:, None], "pj2d_org": pix}
+    if verts is not None:
+        results["verts"] = verts - cam_trans[:, None]
+    np.savez(path, results=results)
+
+
+def openpose_joints(source: Source) -> np.ndarray:
+    """(N, 25, 3) OpenPose BODY_25 joints from anny's keypoints (neck, mid-hip averaged)."""
+    keys = source.keypoints.double().numpy()
+    names = {"Nose": "nose", "LEye": "left_eye", "REye": "right_eye", "LEar": "left_ear",
+             "REar": "right_ear", "LShoulder": "left_shoulder", "RShoulder": "right_shoulder",
+             "LElbow": "left_elbow", "RElbow": "right_elbow", "LWrist": "left_wrist",
+             "RWrist": "right_wrist", "LHip": "left_hip", "RHip": "right_hip",
+             "LKnee": "left_knee", "RKnee": "right_knee", "LAnkle": "left_ankle",
+             "RAnkle": "right_ankle", "LBigToe": "left_big_toe", "RBigToe": "right_big_toe",
+             "LSmallToe": "left_small_toe", "RSmallToe": "right_small_toe",
+             "LHeel": "left_heel", "RHeel": "right_heel"}
+    out = np.zeros((len(keys), 25, 3))
+    for op, label in names.items():
+        out[:, OPENPOSE_NAMES.index(op)] = keys[:, ANNY_KEYPOINTS.index(label)]
+    out[:, 1] = (out[:, 2] + out[:, 5]) / 2
+    out[:, 8] = (out[:, 9] + out[:, 12]) / 2
+    return out
+
+
+def camera_facing_smpl(n: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """(N, 72) SMPL poses whose global orientation turns SMPL's Y-up frame to the camera's
+    y-down frame (a half-turn about x, then a yaw), small joint rotations; (N, 10) betas."""
+    rng = np.random.default_rng(seed)
+    thetas = np.zeros((n, 72))
+    for k in range(n):
+        yaw = roma.rotvec_to_rotmat(torch.tensor([0.0, rng.uniform(-0.5, 0.5), 0.0]))
+        flip = roma.rotvec_to_rotmat(torch.tensor([math.pi, 0.0, 0.0]))
+        thetas[k, :3] = roma.rotmat_to_rotvec(yaw @ flip).numpy()
+        thetas[k, 3:] = rng.normal(0, 0.2, 69)
+    return thetas, rng.normal(0, 1.0, (n, 10))
