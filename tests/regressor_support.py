@@ -12,6 +12,7 @@ import torch
 
 from recon.bodies import BodyParams, pose_preset
 from recon.data.templates import PHENOTYPE_RANGES
+from recon.inputs.regressors.anny_fit import target_points
 from recon.inputs.regressors.joint_sets import (
     ANNY_KEYPOINTS,
     OPENPOSE_NAMES,
@@ -38,12 +39,14 @@ class Source:
     params: BodyParams
     vertices: torch.Tensor  # (N, V, 3)
     joints: torch.Tensor  # (N, J, 3)
-    keypoints: torch.Tensor  # (N, 23, 3)
+    keypoints: torch.Tensor  # (N, 25, 3) the fit's targets (ANNY_TARGETS)
 
 
-def benchmark_people(model, presets: list[str], depths: list[float], seed: int = 0) -> Source:
+def benchmark_people(model, presets: list[str], depths: list[float], seed: int = 0,
+                     xs: list[float] | None = None) -> Source:
     """People as the benchmark draws them: a preset pose with 0.05 rad noise per posed bone,
-    phenotypes from the benchmark's ranges, turned by a yaw, side by side at ``depths``."""
+    phenotypes from the benchmark's ranges, turned by a yaw, at ``depths`` and side by side
+    0.9 m apart (or at ``xs``)."""
     rng = np.random.default_rng(seed)
     poses, phens, rots, trans = [], [], [], []
     for k, (name, z) in enumerate(zip(presets, depths, strict=True)):
@@ -53,19 +56,19 @@ def benchmark_people(model, presets: list[str], depths: list[float], seed: int =
         phen = {n: float(rng.uniform(*r)) for n, r in PHENOTYPE_RANGES.items()}
         phens.append([phen[n] for n in model.phenotype_names])
         rots.append([0.0, float(rng.uniform(-0.6, 0.6)), 0.0])
-        trans.append([(k - (len(presets) - 1) / 2) * 0.9, 0.3, z])
+        x = xs[k] if xs is not None else (k - (len(presets) - 1) / 2) * 0.9
+        trans.append([x, 0.3, z])
     params = BodyParams(pose=torch.cat(poses), phenotype=torch.tensor(phens),
                         rotation=torch.tensor(rots), translation=torch.tensor(trans))
-    regress = model.keypoint_regressor(list(ANNY_KEYPOINTS))
     with torch.no_grad():
         body = model(params, proxy=False)
-        keypoints = regress(body.vertices)
+        keypoints = target_points(model)(body)
     return Source(params, body.vertices, body.joints, keypoints)
 
 
 def romp_joints(model, source: Source) -> np.ndarray:
-    """(N, 71, 3) camera-frame joints in ROMP's layout: the 23 keypoint slots from anny's
-    keypoints, the rest from anny bone heads (or the nearest keypoint)."""
+    """(N, 71, 3) camera-frame joints in ROMP's layout: the slots of the fit's targets from
+    anny's keypoints and hip joints, the rest from anny bone heads (or a nearby keypoint)."""
     n = len(source.keypoints)
     out = np.zeros((n, 71, 3))
     keys = source.keypoints.double().numpy()

@@ -11,6 +11,7 @@ the body-frame origin is the rest-pose pelvis joint of the given betas.
 
 from __future__ import annotations
 
+import pickle
 from pathlib import Path
 
 import numpy as np
@@ -73,7 +74,8 @@ class SmplxBody:
                 ext=path.suffix.lstrip("."),
                 dtype=dtype,
             )
-        except (ValueError, KeyError, AssertionError, OSError) as error:
+        except (ValueError, KeyError, AssertionError, OSError, AttributeError, TypeError,
+                IndexError, EOFError, pickle.UnpicklingError) as error:
             raise input_error(
                 path, "model file", type(error).__name__ + f": {error}", DOWNLOAD_HINT
             ) from error

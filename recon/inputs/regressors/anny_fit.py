@@ -1,8 +1,9 @@
 """anny fitted to a regressor's 3-D keypoints: the path for SMPL-family output without the
 user's SMPL model files.
 
-Targets: the 23 keypoints of ``joint_sets.ANNY_KEYPOINTS`` (COCO-17 and the feet) in the
-scene's camera frame (metres), with a per-label validity mask, and optionally their pixels.
+Targets: the 25 points of ``joint_sets.ANNY_TARGETS`` (COCO-17, the feet, the hip joint
+centres) in the scene's camera frame (metres), with a per-target validity mask, and
+optionally their pixels.
 Per person the fit chooses a start among the pose presets (each rigidly aligned to the
 targets, Kabsch), then refines, batched over people with Adam,
 
@@ -10,7 +11,8 @@ targets, Kabsch), then refines, batched over people with Adam,
         + w_pose |theta|^2 + w_phen |phi - 0.5|^2
 
 over the bones of :data:`FIT_BONES`, the phenotype (clamped to [0, 1]), the global rotation
-and the translation; K are anny's keypoints (anny's shipped regressor), pi the pinhole
+and the translation; K are anny's points (its shipped keypoint regressor and the
+``upperleg01`` bone heads), pi the pinhole
 projection. The 2-D term is measured in metres at the keypoint's depth so that both terms
 share one unit.
 """
@@ -23,7 +25,7 @@ import roma
 import torch
 
 from recon.bodies import POSE_PRESETS, BodyParams, pose_preset
-from recon.inputs.regressors.joint_sets import ANNY_KEYPOINTS
+from recon.inputs.regressors.joint_sets import ANNY_KEYPOINTS, HIP_JOINT_BONES
 from recon.scene import Camera
 
 FIT_BONES: tuple[str, ...] = (
@@ -35,7 +37,7 @@ FIT_BONES: tuple[str, ...] = (
 
 @dataclass(frozen=True)
 class FitSettings:
-    iterations: int = 150  # Adam steps, the learning rate decaying to 0 (cosine)
+    iterations: int = 200  # Adam steps, the learning rate decaying to 0 (cosine)
     lr: float = 0.08
     lr_phenotype: float = 0.1
     weight_2d: float = 1.0
@@ -76,13 +78,20 @@ def _kabsch(source: torch.Tensor, target: torch.Tensor, weight: torch.Tensor
     return rot, t, ((residual * w[:, 0]).sum(-1)).sqrt()
 
 
+def target_points(model):
+    """A callable: a PosedBody -> (B, 25, 3) its points in ANNY_TARGETS order."""
+    regress = model.keypoint_regressor(list(ANNY_KEYPOINTS))
+    hips = [model.bone_names.index(b) for b in HIP_JOINT_BONES]
+    return lambda body: torch.cat([regress(body.vertices), body.joints[:, hips]], dim=1)
+
+
 def _starts(model, regress, targets: torch.Tensor, weight: torch.Tensor):
     """Per person the best preset (N, J, 3) with its rotation (N, 3, 3) and translation."""
     names = list(POSE_PRESETS)
     poses = torch.cat([model.pose_from_dict(pose_preset(n)) for n in names])  # (P, J, 3)
     with torch.no_grad():
         body = model.articulate(BodyParams(pose=poses), proxy=False)
-        keys = regress(body.vertices)  # (P, 23, 3)
+        keys = regress(body)  # (P, 25, 3)
         rot, t, err = _kabsch(keys[None].expand(len(targets), -1, -1, -1),
                               targets[:, None].expand(-1, len(names), -1, -1), weight)
     best = err.argmin(dim=1)  # (N,)
@@ -93,14 +102,14 @@ def _starts(model, regress, targets: torch.Tensor, weight: torch.Tensor):
 def fit_anny(model, targets: torch.Tensor, valid: torch.Tensor, camera: Camera,
              targets_2d: torch.Tensor | None = None, settings: FitSettings = FitSettings(),
              start: BodyParams | None = None) -> AnnyFit:
-    """Fit N anny bodies to ``targets`` (N, 23, 3) camera-frame keypoints (``valid`` (23,)
-    bool says which labels count; ``targets_2d`` (N, 23, 2) optional pixels under
+    """Fit N anny bodies to ``targets`` (N, 25, 3) camera-frame points (``valid`` (25,)
+    bool says which count; ``targets_2d`` (N, 25, 2) optional pixels under
     ``camera``). ``start`` (pose, phenotype, rotation, translation of N people) replaces the
     preset search."""
     device, dtype = model.device, model.dtype
     targets = targets.to(device, dtype)
     weight = valid.to(device, dtype)
-    regress = model.keypoint_regressor(list(ANNY_KEYPOINTS))
+    regress = target_points(model)
     n = len(targets)
     if start is None:
         pose0, rot0, trans0 = _starts(model, regress, targets, weight)
@@ -123,14 +132,14 @@ def fit_anny(model, targets: torch.Tensor, valid: torch.Tensor, camera: Camera,
         pose = fixed.index_copy(1, index, bones)
         params = BodyParams(pose=pose, phenotype=phen, rotation=rotvec,
                             translation=trans)
-        keys = regress(model(params, proxy=False).vertices)  # (N, 23, 3)
-        err3 = ((keys - targets) ** 2).sum(-1)  # (N, 23) m^2
+        keys = regress(model(params, proxy=False))  # (N, 25, 3)
+        err3 = ((keys - targets) ** 2).sum(-1)  # (N, 25) m^2
         err2 = None
         if targets_2d is not None:
             z = keys[..., 2].clamp(min=1e-3)
             pix = camera.f * keys[..., :2] / z[..., None] + keys.new_tensor(
                 [camera.cx, camera.cy])
-            err2 = ((pix - targets_2d) ** 2).sum(-1)  # (N, 23) px^2
+            err2 = ((pix - targets_2d) ** 2).sum(-1)  # (N, 25) px^2
         return err3, err2, keys
 
     def objective() -> torch.Tensor:

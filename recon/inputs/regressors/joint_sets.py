@@ -1,9 +1,11 @@
-"""Named joints of the regressors' 3-D joint sets, matched to anny's keypoint regressor.
+"""Named joints of the regressors' 3-D joint sets, matched to anny's points.
 
-anny ships vertex weights for 23 keypoints (``anny.KeypointsRegressor.coco``): COCO-17 plus
-the big toe, small toe and heel of each foot. Each table gives, for those 23 labels in
-:data:`ANNY_KEYPOINTS` order, the index of the same point in a regressor's joint array (None
-where the set has no such point):
+The fit's 25 targets (:data:`ANNY_TARGETS`): the 23 keypoints anny ships vertex weights for
+(``anny.KeypointsRegressor.coco``: COCO-17 plus the big toe, small toe and heel of each foot),
+then the two hip joint centres (anny's ``upperleg01.L/R`` bone heads, SMPL's kinematic
+``left_hip`` / ``right_hip``), which fix the pelvis better than COCO's surface hips. Each table
+gives, per target, the index of the same point in a regressor's joint array (None where the
+set has no such point):
 
 - ``ROMP_71`` (ROMP and BEV ``joints``): 24 SMPL joints, 30 extra joints, 17 H36M joints; the
   hips are the extra set's 2-D-dataset hips (45 R_Hip, 46 L_Hip), as ROMP itself maps COCO.
@@ -22,6 +24,8 @@ ANNY_KEYPOINTS: tuple[str, ...] = (
     "right_hip", "left_knee", "right_knee", "left_ankle", "right_ankle", "left_big_toe",
     "right_big_toe", "left_small_toe", "right_small_toe", "left_heel", "right_heel",
 )  # fmt: skip
+HIP_JOINT_BONES: tuple[str, ...] = ("upperleg01.L", "upperleg01.R")
+ANNY_TARGETS: tuple[str, ...] = ANNY_KEYPOINTS + ("left_hip_joint", "right_hip_joint")
 
 # SMPL_24 + SMPL_EXTRA_30 (ROMP's names), then 17 H36M joints (indices 54-70).
 ROMP_NAMES: tuple[str, ...] = (
@@ -38,7 +42,8 @@ ROMP_NAMES: tuple[str, ...] = (
 ROMP_71: tuple[int | None, ...] = tuple(ROMP_NAMES.index(n) for n in (
     "Nose", "L_Eye", "R_Eye", "L_Ear", "R_Ear", "L_Shoulder", "R_Shoulder", "L_Elbow",
     "R_Elbow", "L_Wrist", "R_Wrist", "L_Hip", "R_Hip", "L_Knee", "R_Knee", "L_Ankle", "R_Ankle",
-    "L_BigToe", "R_BigToe", "L_SmallToe", "R_SmallToe", "L_Heel", "R_Heel",
+    "L_BigToe", "R_BigToe", "L_SmallToe", "R_SmallToe", "L_Heel", "R_Heel", "L_Hip_SMPL",
+    "R_Hip_SMPL",
 ))  # fmt: skip
 
 OPENPOSE_NAMES: tuple[str, ...] = (
@@ -51,21 +56,24 @@ OPENPOSE_25: tuple[int | None, ...] = tuple(OPENPOSE_NAMES.index(n) for n in (
     "Nose", "LEye", "REye", "LEar", "REar", "LShoulder", "RShoulder", "LElbow", "RElbow",
     "LWrist", "RWrist", "LHip", "RHip", "LKnee", "RKnee", "LAnkle", "RAnkle", "LBigToe",
     "RBigToe", "LSmallToe", "RSmallToe", "LHeel", "RHeel",
-))  # fmt: skip
+)) + (None, None)  # fmt: skip
 
 
 def smplx_table() -> tuple[int | None, ...]:
-    """Indices of the 23 labels in smplx's joint output (``smplx.joint_names.JOINT_NAMES``)."""
+    """Indices of the targets in smplx's joint output (``smplx.joint_names.JOINT_NAMES``):
+    its hips are kinematic joints, so they serve the hip joint targets, not COCO's."""
     from smplx.joint_names import JOINT_NAMES
 
-    return tuple(JOINT_NAMES.index(n) if n in JOINT_NAMES else None for n in ANNY_KEYPOINTS)
+    names = [None if n.endswith("_hip") else n for n in ANNY_KEYPOINTS]
+    names += ["left_hip", "right_hip"]
+    return tuple(JOINT_NAMES.index(n) if n in JOINT_NAMES else None for n in names)
 
 
 def to_anny_keypoints(joints: np.ndarray, table: tuple[int | None, ...]
                       ) -> tuple[np.ndarray, np.ndarray]:
-    """(N, K, D) joints of a set -> (N, 23, D) in ANNY_KEYPOINTS order and a (23,) bool of
-    the labels the set has (the others are zero)."""
-    out = np.zeros((joints.shape[0], len(ANNY_KEYPOINTS), joints.shape[2]))
+    """(N, K, D) joints of a set -> (N, 25, D) in ANNY_TARGETS order and a (25,) bool of
+    the targets the set has (the others are zero)."""
+    out = np.zeros((joints.shape[0], len(ANNY_TARGETS), joints.shape[2]))
     valid = np.array([k is not None and k < joints.shape[1] for k in table])
     for i, k in enumerate(table):
         if valid[i]:

@@ -22,7 +22,7 @@ writes next to the demo from the per-person dicts it returns (N people, stacked)
 
 The anny export is converted to this project's anny rig: the shared bones keep their world
 rotations (the root's becomes the global rotation), the phenotypes are copied, and a short
-refinement on anny's 23 keypoints of the exported body absorbs the small differences of the
+refinement on the 25 fit targets (``joint_sets.ANNY_TARGETS``) of the exported body absorbs the small differences of the
 two rigs' rest skeletons.
 """
 
@@ -41,7 +41,13 @@ from recon.inputs.humans_json import HumanInit
 from recon.inputs.regressors.anny_fit import FitSettings, fit_anny
 from recon.inputs.regressors.convert import _extra
 from recon.inputs.regressors.humans import to_humans
-from recon.inputs.regressors.joint_sets import ANNY_KEYPOINTS, smplx_table, to_anny_keypoints
+from recon.inputs.regressors.joint_sets import (
+    ANNY_KEYPOINTS,
+    ANNY_TARGETS,
+    HIP_JOINT_BONES,
+    smplx_table,
+    to_anny_keypoints,
+)
 from recon.inputs.regressors.people import SmplPeople, array, load_mapping, people_count, refocus
 from recon.scene import Camera
 
@@ -79,17 +85,21 @@ def read_multihmr_smplx(path: Path, width: int, height: int) -> SmplPeople:
 
 
 def _full_body_model(device):
+    """Multi-HMR-Anny's body: anny's legacy full-body model (163 bones), LBS skinning."""
+    import warnings
+
     import anny
 
-    model = anny.create_fullbody_model(remove_unattached_vertices=False, all_phenotypes=True)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)  # kept for its legacy rig
+        model = anny.create_fullbody_model(remove_unattached_vertices=False,
+                                           all_phenotypes=True)
     model.set_skinning_method("lbs")
     return model.to(device=device, dtype=torch.float32)
 
 
 def read_multihmr_anny(path: Path, camera: Camera, device="cpu") -> list[HumanInit]:
     """A Multi-HMR-Anny export as HumanInit of this project's anny, in ``camera``."""
-    import warnings
-
     doc = load_mapping(path, "a Multi-HMR-Anny export .npz (rotvec or rotmat, shape, transl, K)")
     if doc.get("rotmat") is not None:
         rotmat = array(path, doc, "rotmat", (ANNY_RIG_BONES, 3, 3))
@@ -102,9 +112,7 @@ def read_multihmr_anny(path: Path, camera: Camera, device="cpu") -> list[HumanIn
     scores = array(path, doc, "scores", (), required=False, count=n)
     own = export_camera(path, doc, camera.width, camera.height)
     ours = load_body_model("anny", device=device)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", DeprecationWarning)
-        full = _full_body_model(ours.device)
+    full = _full_body_model(ours.device)
     kw = dict(dtype=torch.float32, device=ours.device)
     names = list(full.bone_labels)
     for p in range(6):
@@ -122,14 +130,16 @@ def read_multihmr_anny(path: Path, camera: Camera, device="cpu") -> list[HumanIn
         import anny
 
         full_keys = anny.KeypointsRegressor.coco(full, labels=list(ANNY_KEYPOINTS))
-        targets = full_keys({"vertices": out["vertices"]}) + offset[:, None]  # (N, 23, 3)
         heads = out["bone_poses"][:, :, :3, 3] + offset[:, None]  # (N, 163, 3)
+        hips = heads[:, [names.index(b) for b in HIP_JOINT_BONES]]
+        targets = torch.cat([full_keys({"vertices": out["vertices"]}) + offset[:, None], hips],
+                            dim=1)  # (N, 25, 3)
         start = _transfer(out, names, ours, heads, torch.as_tensor(shape[:, :6], **kw), kw)
     anchor = targets[:, 11:13].mean(1).double().cpu().numpy()
     shift = torch.as_tensor(refocus(anchor, own, camera) - anchor, **kw)
     start = BodyParams(pose=start.pose, phenotype=start.phenotype, rotation=start.rotation,
                        translation=start.translation + shift)
-    fit = fit_anny(ours, targets + shift[:, None], torch.ones(len(ANNY_KEYPOINTS), dtype=bool),
+    fit = fit_anny(ours, targets + shift[:, None], torch.ones(len(ANNY_TARGETS), dtype=bool),
                    camera, start=start, settings=REFINE)
     params = BodyParams(pose=fit.pose, phenotype=fit.phenotype, rotation=fit.rotation,
                         translation=fit.translation)

@@ -31,8 +31,8 @@ class SmplPeople:
     pelvis (the point the global orientation turns about), when the file gives it; otherwise
     ``transl``: (N, 3) smplx translation (pelvis = the model's rest pelvis of ``betas`` +
     transl). ``verts``: (N, V, 3) the regressor's own mesh in the camera frame, when saved.
-    ``keypoints``: (N, 23, 3) camera-frame points in ``joint_sets.ANNY_KEYPOINTS`` order with
-    ``keypoint_valid`` (23,) bool; ``keypoints_2d``: (N, 23, 2) pixels when the file has them.
+    ``keypoints``: (N, 25, 3) camera-frame points in ``joint_sets.ANNY_TARGETS`` order with
+    ``keypoint_valid`` (25,) bool; ``keypoints_2d``: (N, 25, 2) pixels when the file has them.
     ``camera``: the full-image camera the regressor's metric output assumes.
     """
 
@@ -82,7 +82,8 @@ def load_mapping(path: Path, what: str) -> dict[str, Any]:
 
 def array(path: Path, doc: dict[str, Any], key: str, tail: tuple[int, ...],
           required: bool = True, count: int | None = None) -> np.ndarray | None:
-    """``doc[key]`` as float64 of shape (N, *tail) with finite values; ``count`` fixes N."""
+    """``doc[key]`` as float64 of shape (N, *tail) with finite values (-1 in ``tail``: any
+    size); ``count`` fixes N."""
     if key not in doc or doc[key] is None:
         if required:
             raise input_error(path, key, None, f"an array of shape (N, {_dims(tail)})"
@@ -95,7 +96,9 @@ def array(path: Path, doc: dict[str, Any], key: str, tail: tuple[int, ...],
     if value.ndim == len(tail):  # a single person saved without the leading axis
         value = value[None]
     n = value.shape[0] if value.ndim else -1
-    if value.shape[1:] != tail or (count is not None and n != count):
+    fits = value.ndim == len(tail) + 1 and all(
+        t in (-1, d) for t, d in zip(tail, value.shape[1:], strict=True))  # -1: any size
+    if not fits or (count is not None and n != count):
         want = f"({count if count is not None else 'N'}, {_dims(tail)})"
         raise input_error(path, f"{key} shape", tuple(value.shape), want)
     bad = np.argwhere(~np.isfinite(value))
@@ -107,7 +110,7 @@ def array(path: Path, doc: dict[str, Any], key: str, tail: tuple[int, ...],
 
 
 def _dims(tail: tuple[int, ...]) -> str:
-    return ", ".join(str(t) for t in tail)
+    return ", ".join("V" if t == -1 else str(t) for t in tail)
 
 
 def people_count(path: Path, value: np.ndarray, key: str) -> int:

@@ -47,7 +47,7 @@ def read_romp(path: Path, fmt: str, width: int, height: int) -> SmplPeople:
     cam_trans = array(path, doc, "cam_trans", (3,), count=n)
     joints = array(path, doc, "joints", (71, 3), required=False, count=n)
     pj2d = array(path, doc, "pj2d_org", (71, 2), required=False, count=n)
-    verts = array(path, doc, "verts", (6890, 3), required=False, count=n)
+    verts = array(path, doc, "verts", (-1, 3), required=False, count=n)  # SMPL: 6890
     scores = None
     if doc.get("center_confs") is not None:
         scores = array(path, {"center_confs": np.reshape(doc["center_confs"], (n, 1))},

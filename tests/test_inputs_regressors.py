@@ -1,0 +1,309 @@
+"""Regressor outputs -> recon-humans/1 people: the SMPL parameters on a (synthetic, real-format)
+SMPL model placed exactly, anny fitted to ROMP's 71 joints, Multi-HMR's anny export, and one
+clear error line for each bad input."""
+
+import math
+import pickle
+
+import numpy as np
+import pytest
+import roma
+import torch
+from regressor_support import benchmark_people, camera_facing_smpl, write_romp
+
+from recon.bodies import BodyParams, load_body_model
+from recon.errors import ReconError
+from recon.inputs.humans_json import read_humans, write_humans
+from recon.inputs.regressors import FORMATS, read_people
+from recon.inputs.regressors.anny_fit import standing_height, target_points
+from recon.inputs.regressors.people import refocus
+from recon.inputs.regressors.romp import romp_camera
+from recon.scene import Camera
+
+smplx = pytest.importorskip("smplx")
+from test_bodies_smplx import write_synthetic_smpl  # noqa: E402
+
+W, H = 640, 480
+
+
+@pytest.fixture(scope="module")
+def smpl_file(tmp_path_factory):
+    path = tmp_path_factory.mktemp("smpl") / "SMPL_NEUTRAL.pkl"
+    write_synthetic_smpl(path)
+    return path
+
+
+def smpl_vertices(path, thetas, betas, pelvis=False):
+    """(N, V, 3) SMPL meshes straight from smplx (no translation), float64; with ``pelvis``
+    also (N, 3) their pelvis joints."""
+    model = smplx.create(str(path), model_type="smpl", ext="pkl", dtype=torch.float64)
+    t = torch.as_tensor(thetas)
+    out = model(betas=torch.as_tensor(betas), global_orient=t[:, :3], body_pose=t[:, 3:])
+    verts = out.vertices.detach().numpy()
+    return (verts, out.joints[:, 0].detach().numpy()) if pelvis else verts
+
+
+def placed(humans, body, camera, smpl_file=None):
+    """(N, V, 3) the HumanInit bodies in ``camera``, as the method places them."""
+    kw = {"model_path": smpl_file} if body == "smplx" else {}
+    model = load_body_model(body, dtype=torch.float64, **kw)
+    out = []
+    for h in humans:
+        params = BodyParams(
+            pose=model.pose_from_dict({k: torch.tensor(v) for k, v in h.pose.items()}),
+            phenotype=torch.tensor([[h.phenotype[n] for n in model.phenotype_names]],
+                                   dtype=torch.float64),
+            rotation=torch.tensor([h.rotation], dtype=torch.float64),
+            translation=torch.tensor([h.camera.translation(camera.f)], dtype=torch.float64))
+        out.append(model(params, proxy=False).vertices[0].numpy())
+    return np.stack(out)
+
+
+def pixel(camera, points):
+    return camera.f * points[..., :2] / points[..., 2:] + [camera.cx, camera.cy]
+
+
+# -- SMPL parameters on the user's model: exact ------------------------------------------
+
+
+def test_romp_with_the_smpl_model_reproduces_its_meshes(tmp_path, smpl_file):
+    thetas, betas = camera_facing_smpl(2, seed=1)
+    verts = smpl_vertices(smpl_file, thetas, betas)
+    cam_trans = np.array([[-0.4, 0.2, 4.0], [0.6, 0.1, 5.5]])
+    path = tmp_path / "image_0.npz"
+    write_romp(path, None, None, W, H, verts=verts + cam_trans[:, None], thetas=thetas,
+               betas=betas, cam_trans=cam_trans)
+    camera = romp_camera(W, H)
+    humans, body = read_people(path, "romp", camera, smpl_model=smpl_file)
+    assert body == "smplx" and [h.id for h in humans] == ["h0", "h1"]
+    assert humans[0].extra["f_assumed"] == pytest.approx(443.4 / 512 * 640, abs=1e-3)
+    np.testing.assert_allclose(placed(humans, body, camera, smpl_file),
+                               verts + cam_trans[:, None], atol=1e-4)
+
+
+def test_a_different_scene_focal_keeps_the_pixels_and_scales_depth(tmp_path, smpl_file):
+    thetas, betas = camera_facing_smpl(1, seed=2)
+    verts, pelvis = smpl_vertices(smpl_file, thetas, betas, pelvis=True)
+    cam_trans = np.array([[0.3, -0.1, 6.0]])
+    path = tmp_path / "bev.npz"
+    write_romp(path, None, None, W, H, fmt="bev", verts=verts + cam_trans[:, None],
+               thetas=thetas, betas=np.concatenate([betas, [[0.1]]], 1), cam_trans=cam_trans)
+    romp, photo = romp_camera(W, H), Camera.default(W, H)  # f 554.25 -> f 640
+    humans, _ = read_people(path, "bev", photo, smpl_model=smpl_file)
+    theirs, mine = verts[0] + cam_trans[0], placed(humans, "smplx", photo, smpl_file)[0]
+    shift = mine - theirs
+    np.testing.assert_allclose(shift, np.broadcast_to(shift.mean(0), shift.shape), atol=1e-5)
+    before = pelvis[0] + cam_trans[0]
+    after = before + shift.mean(0)
+    assert after[2] == pytest.approx(before[2] * 640 / romp.f)
+    np.testing.assert_allclose(pixel(photo, after), pixel(romp, before), atol=1e-4)
+    assert humans[0].extra["age_offset"] == [0.1]
+
+
+def test_hmr2_rotation_matrices_and_full_image_translation(tmp_path, smpl_file):
+    thetas, betas = camera_facing_smpl(2, seed=3)
+    verts = smpl_vertices(smpl_file, thetas, betas)
+    cam_t = np.array([[0.1, 0.3, 40.0], [-0.5, 0.2, 45.0]])  # HMR2's near-orthographic depth
+    rot = roma.rotvec_to_rotmat(torch.as_tensor(thetas.reshape(2, 24, 3))).numpy()
+    path = tmp_path / "hmr2.npz"
+    np.savez(path, global_orient=rot[:, :1], body_pose=rot[:, 1:], betas=betas,
+             pred_cam_t_full=cam_t)
+    camera = Camera(f=5000 / 256 * 640, cx=320, cy=240, width=W, height=H)
+    humans, body = read_people(path, "hmr2", camera, smpl_model=smpl_file)
+    np.testing.assert_allclose(placed(humans, body, camera, smpl_file), verts + cam_t[:, None],
+                               atol=1e-4)
+
+
+@pytest.mark.parametrize("fmt", ["frankmocap", "eft"])
+def test_crop_weak_perspective_becomes_the_exact_perspective(tmp_path, smpl_file, fmt):
+    """x = s X + t on a crop of side c centred at C: the SMPL origin lands on the pixel
+    t c / 2 + C, and a small offset dX spans s c / 2 dX pixels, for the photo's own focal."""
+    thetas, betas = camera_facing_smpl(1, seed=4)
+    s, t, side, centre = 0.9, np.array([0.05, -0.1]), 260.0, np.array([300.0, 250.0])
+    if fmt == "frankmocap":
+        path = tmp_path / "image_prediction_result.pkl"
+        entry = {"pred_body_pose": thetas, "pred_betas": betas, "pred_camera": [s, *t],
+                 "bbox_top_left": centre - side / 2, "bbox_scale_ratio": 224 / side}
+        with open(path, "wb") as file:
+            pickle.dump({"smpl_type": "smpl", "pred_output_list": [entry]}, file)
+    else:
+        path = tmp_path / "eft.json"
+        rotmat = roma.rotvec_to_rotmat(torch.as_tensor(thetas.reshape(24, 3))).tolist()
+        path.write_text(__import__("json").dumps({"data": [
+            {"parm_pose": rotmat, "parm_shape": betas[0].tolist(), "parm_cam": [s, *t],
+             "bbox_scale": side / 200, "bbox_center": centre.tolist()}]}))
+    camera = Camera.default(W, H)
+    humans, _ = read_people(path, fmt, camera, smpl_model=smpl_file)
+    mine = placed(humans, "smplx", camera, smpl_file)[0]
+    offset = (mine - smpl_vertices(smpl_file, thetas, betas)[0]).mean(0)  # T
+    np.testing.assert_allclose(pixel(camera, offset), t * side / 2 + centre, atol=1e-3)
+    assert camera.f / offset[2] == pytest.approx(s * side / 2, rel=1e-6)
+
+
+# -- anny fitted to ROMP's joints ---------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def romp_round_trip(tmp_path_factory, body_model):
+    source = benchmark_people(body_model, ["standing", "sitting"], [4.0, 5.5], seed=5)
+    path = tmp_path_factory.mktemp("romp") / "photo.npz"
+    write_romp(path, body_model, source, W, H)
+    camera = romp_camera(W, H)
+    humans, body = read_people(path, "romp", camera)
+    return source, camera, humans, body
+
+
+def test_romp_joints_fit_anny_within_3cm_2cm_and_2px(romp_round_trip, body_model):
+    source, camera, humans, body = romp_round_trip
+    assert body == "anny" and len(humans) == 2
+    points = target_points(body_model)
+    for k, h in enumerate(humans):
+        phen = torch.tensor([[h.phenotype[n] for n in body_model.phenotype_names]])
+        params = BodyParams(
+            pose=body_model.pose_from_dict({b: torch.tensor(v) for b, v in h.pose.items()}),
+            phenotype=phen, rotation=torch.tensor([h.rotation]),
+            translation=torch.tensor([h.camera.translation(camera.f)]))
+        with torch.no_grad():
+            fitted = body_model(params, proxy=False)
+        joint_err = (points(fitted)[0] - source.keypoints[k]).norm(dim=-1)
+        assert joint_err.max() < 0.03, (k, joint_err)
+        bone_err = (fitted.joints[0] - source.joints[k]).norm(dim=-1)
+        assert bone_err.mean() < 0.03, (k, bone_err.mean())
+        height = standing_height(body_model, phen) - standing_height(
+            body_model, source.params.phenotype[k : k + 1])
+        assert abs(float(height)) < 0.02
+        root = params.translation[0].numpy()
+        true_root = source.params.translation[k].numpy()
+        assert np.linalg.norm(pixel(camera, root) - pixel(camera, true_root)) < 2.0
+        assert h.extra["fit_rmse_m"] < 0.02 and h.extra["source"] == "romp"
+        box = pixel(camera, source.vertices[k].numpy())
+        assert np.allclose(h.bbox, [*box.min(0), *box.max(0)], atol=6.0)
+
+
+def test_refocus_keeps_the_pixel_and_scales_depth():
+    old, new = romp_camera(W, H), Camera(f=900.0, cx=330.0, cy=230.0, width=W, height=H)
+    points = np.array([[0.5, -0.2, 4.0], [-1.0, 0.4, 7.0]])
+    moved = refocus(points, old, new)
+    np.testing.assert_allclose(pixel(new, moved), pixel(old, points), atol=1e-9)
+    np.testing.assert_allclose(moved[:, 2], points[:, 2] * 900.0 / old.f)
+
+
+# -- Multi-HMR's anny, this project's own format ----------------------------------------
+
+
+def test_multihmr_anny_export_is_read_onto_this_rig(tmp_path, body_model):
+    import anny
+
+    from recon.inputs.regressors.joint_sets import ANNY_KEYPOINTS
+    from recon.inputs.regressors.multihmr import _full_body_model
+
+    full = _full_body_model("cpu")
+    names = list(full.bone_labels)
+    rng = np.random.default_rng(6)
+    rotvec = np.zeros((2, 163, 3))
+    rotvec[:, 0] = [math.pi / 2, 0, 0]  # Multi-HMR's root: anny Z-up -> camera y-down
+    for bone in ("upperarm01.L", "lowerarm01.R", "upperleg01.L", "lowerleg01.L", "spine03"):
+        rotvec[:, names.index(bone)] = rng.normal(0, 0.3, (2, 3))
+    shape = np.full((2, 11), 0.5)
+    shape[:, :6] = rng.uniform(0.3, 0.7, (2, 6))
+    transl = np.array([[-0.5, -0.6, 4.0], [0.6, -0.5, 5.0]])  # the head bones
+    k_matrix = romp_camera(W, H).K
+    path = tmp_path / "multihmr_anny.npz"
+    np.savez(path, rotvec=rotvec, shape=shape, transl=transl, K=k_matrix)
+    camera = romp_camera(W, H)
+    humans, body = read_people(path, "multihmr-anny", camera)
+    assert body == "anny"
+    transforms = torch.eye(4).repeat(2, 163, 1, 1)
+    transforms[..., :3, :3] = roma.rotvec_to_rotmat(torch.tensor(rotvec, dtype=torch.float32))
+    phen = {full.phenotype_labels[p]: torch.tensor(shape[:, p], dtype=torch.float32)
+            for p in range(6)}
+    with torch.no_grad():
+        out = full(pose_parameters=transforms, phenotype_kwargs=phen)
+    head = out["bone_poses"][:, names.index("head"), :3, 3]
+    theirs = anny.KeypointsRegressor.coco(full, labels=list(ANNY_KEYPOINTS))(
+        {"vertices": out["vertices"]}) + (torch.tensor(transl, dtype=torch.float32) - head)[:, None]
+    mine = placed(humans, "anny", camera)
+    regress = body_model.keypoint_regressor(list(ANNY_KEYPOINTS))
+    ours = regress(torch.as_tensor(mine, dtype=torch.float32))
+    assert (ours - theirs).norm(dim=-1).max() < 0.02
+    for k, h in enumerate(humans):
+        for p in range(6):
+            assert h.phenotype[full.phenotype_labels[p]] == pytest.approx(shape[k, p], abs=0.1)
+
+
+def test_recon_format_is_read_as_is(tmp_path):
+    from recon.inputs.humans_json import HumanInit, WeakPerspective
+
+    h = HumanInit("h0", (10, 20, 110, 300), {"upperarm01.L": (0.1, 0.0, 0.2)},
+                  {"height": 0.7}, (0.0, 0.1, 0.0), WeakPerspective(120.0, 0.1, 0.2))
+    write_humans(tmp_path / "humans.json", [h], W, H)
+    humans, body = read_people(tmp_path / "humans.json", "recon", Camera.default(W, H))
+    assert body == "anny" and humans == read_humans(tmp_path / "humans.json")[0]
+    with pytest.raises(ReconError, match="width 800"):
+        read_people(tmp_path / "humans.json", "recon", Camera.default(800, 600))
+
+
+# -- bad input: one line naming the file, the field, the value and what was expected -----
+
+
+def one_line(err) -> str:
+    text = str(err.value)
+    assert "\n" not in text
+    return text
+
+
+def test_unknown_format_lists_the_known_names(tmp_path):
+    with pytest.raises(ReconError) as err:
+        read_people(tmp_path / "x.npz", "openpose", Camera.default(W, H))
+    text = one_line(err)
+    assert "openpose" in text and all(name in text for name in FORMATS)
+
+
+def test_a_file_with_no_people(tmp_path):
+    path = tmp_path / "empty.npz"
+    np.savez(path, results={"smpl_thetas": np.zeros((0, 72)), "smpl_betas": np.zeros((0, 10)),
+                            "cam_trans": np.zeros((0, 3))})
+    with pytest.raises(ReconError) as err:
+        read_people(path, "romp", Camera.default(W, H))
+    text = one_line(err)
+    assert str(path) in text and "smpl_thetas" in text and "at least one person" in text
+
+
+def test_nans_name_the_field_and_the_entry(tmp_path):
+    path = tmp_path / "nan.npz"
+    cam_trans = np.array([[0.0, 0.0, 5.0], [0.0, np.nan, 5.0]])
+    np.savez(path, results={"smpl_thetas": np.zeros((2, 72)), "smpl_betas": np.zeros((2, 10)),
+                            "cam_trans": cam_trans})
+    with pytest.raises(ReconError) as err:
+        read_people(path, "romp", Camera.default(W, H))
+    text = one_line(err)
+    assert str(path) in text and "cam_trans[1, 1]" in text and "nan" in text.lower()
+
+
+def test_a_file_that_is_not_an_smpl_model(tmp_path):
+    thetas, betas = camera_facing_smpl(1)
+    path = tmp_path / "romp.npz"
+    write_romp(path, None, None, W, H, thetas=thetas, betas=betas,
+               cam_trans=np.array([[0.0, 0.0, 5.0]]))
+    bogus = tmp_path / "SMPL_NEUTRAL.pkl"
+    with open(bogus, "wb") as file:
+        pickle.dump({"weights": np.zeros(3)}, file)
+    with pytest.raises(ReconError) as err:
+        read_people(path, "romp", Camera.default(W, H), smpl_model=bogus)
+    text = one_line(err)
+    assert str(bogus) in text and "SMPL" in text
+
+
+def test_not_a_results_file_and_missing_joints(tmp_path):
+    text_file = tmp_path / "romp.npz"
+    text_file.write_text("not a zip")
+    with pytest.raises(ReconError) as err:
+        read_people(text_file, "romp", Camera.default(W, H))
+    assert str(text_file) in one_line(err)
+    thetas, betas = camera_facing_smpl(1)
+    path = tmp_path / "nojoints.npz"
+    write_romp(path, None, None, W, H, thetas=thetas, betas=betas,
+               cam_trans=np.array([[0.0, 0.0, 5.0]]))
+    with pytest.raises(ReconError) as err:
+        read_people(path, "romp", Camera.default(W, H))
+    assert "joints" in one_line(err) and "--smpl-model" in str(err.value)
