@@ -22,8 +22,8 @@ writes next to the demo from the per-person dicts it returns (N people, stacked)
 
 The anny export is converted to this project's anny rig: the shared bones keep their world
 rotations (the root's becomes the global rotation), the phenotypes are copied, and a short
-refinement on the 25 fit targets (``joint_sets.ANNY_TARGETS``) of the exported body absorbs the small differences of the
-two rigs' rest skeletons.
+refinement on the exported body's 25 fit targets (``joint_sets.ANNY_TARGETS``) absorbs the
+small differences between the two rigs' rest skeletons (up to ~2 cm).
 """
 
 from __future__ import annotations
