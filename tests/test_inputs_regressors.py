@@ -307,3 +307,27 @@ def test_not_a_results_file_and_missing_joints(tmp_path):
     with pytest.raises(ReconError) as err:
         read_people(path, "romp", Camera.default(W, H))
     assert "joints" in one_line(err) and "--smpl-model" in str(err.value)
+
+
+def test_the_pipeline_places_smplx_people_and_checks_the_body_model(tmp_path, smpl_file):
+    from recon.pipeline import SceneInput
+    from recon.pipeline_parts import build_people
+
+    thetas, betas = camera_facing_smpl(1, seed=8)
+    verts = smpl_vertices(smpl_file, thetas, betas)
+    cam_trans = np.array([[0.2, 0.3, 5.0]])
+    path = tmp_path / "romp.npz"
+    write_romp(path, None, None, W, H, verts=verts + cam_trans[:, None], thetas=thetas,
+               betas=betas, cam_trans=cam_trans)
+    camera = romp_camera(W, H)
+    humans, body = read_people(path, "romp", camera, smpl_model=smpl_file)
+    inp = SceneInput("photo", tmp_path, np.zeros((H, W, 3), np.uint8), camera, None, humans,
+                     body)
+    model = load_body_model("smplx", model_path=smpl_file)
+    people = build_people(inp, [], model, "cpu")
+    with torch.no_grad():
+        world = people[0].world("full").double().numpy()
+    np.testing.assert_allclose(world, verts[0] + cam_trans[0], atol=1e-4)
+    anny_inp = SceneInput("photo", tmp_path, inp.image, camera, None, humans, "anny")
+    with pytest.raises(ReconError, match="body=anny"):
+        build_people(anny_inp, [], model, "cpu")

@@ -37,7 +37,7 @@ FIT_BONES: tuple[str, ...] = (
 
 @dataclass(frozen=True)
 class FitSettings:
-    iterations: int = 200  # Adam steps, the learning rate decaying to 0 (cosine)
+    iterations: int = 120  # Adam steps, the learning rate decaying to 0 (cosine)
     lr: float = 0.08
     lr_phenotype: float = 0.1
     weight_2d: float = 1.0
