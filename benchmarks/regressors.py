@@ -37,7 +37,7 @@ def write_romp_file(path: Path, model, width: int, height: int) -> None:
     with torch.no_grad():
         body = model(BodyParams(pose=pose, phenotype=phen, rotation=rot, translation=trans),
                      proxy=False)
-        points = target_points(model)(body).double().numpy()  # (4, 25, 3)
+        points = target_points(model)(body).double().numpy()  # (4, 26, 3)
     joints = np.repeat(trans.double().numpy()[:, None], 71, axis=1)
     for i, slot in enumerate(ROMP_71):
         joints[:, slot] = points[:, i]

@@ -14,8 +14,6 @@ from recon.bodies import BodyParams, pose_preset
 from recon.data.templates import PHENOTYPE_RANGES
 from recon.inputs.regressors.anny_fit import target_points
 from recon.inputs.regressors.joint_sets import (
-    ANNY_KEYPOINTS,
-    OPENPOSE_NAMES,
     ROMP_71,
     ROMP_NAMES,
 )
@@ -39,7 +37,7 @@ class Source:
     params: BodyParams
     vertices: torch.Tensor  # (N, V, 3)
     joints: torch.Tensor  # (N, J, 3)
-    keypoints: torch.Tensor  # (N, 25, 3) the fit's targets (ANNY_TARGETS)
+    keypoints: torch.Tensor  # (N, 26, 3) the fit's targets (ANNY_TARGETS)
 
 
 def benchmark_people(model, presets: list[str], depths: list[float], seed: int = 0,
@@ -105,25 +103,6 @@ def write_romp(path, model, source: Source, width: int, height: int, fmt: str = 
     if verts is not None:
         results["verts"] = verts - cam_trans[:, None]
     np.savez(path, results=results)
-
-
-def openpose_joints(source: Source) -> np.ndarray:
-    """(N, 25, 3) OpenPose BODY_25 joints from anny's keypoints (neck, mid-hip averaged)."""
-    keys = source.keypoints.double().numpy()
-    names = {"Nose": "nose", "LEye": "left_eye", "REye": "right_eye", "LEar": "left_ear",
-             "REar": "right_ear", "LShoulder": "left_shoulder", "RShoulder": "right_shoulder",
-             "LElbow": "left_elbow", "RElbow": "right_elbow", "LWrist": "left_wrist",
-             "RWrist": "right_wrist", "LHip": "left_hip", "RHip": "right_hip",
-             "LKnee": "left_knee", "RKnee": "right_knee", "LAnkle": "left_ankle",
-             "RAnkle": "right_ankle", "LBigToe": "left_big_toe", "RBigToe": "right_big_toe",
-             "LSmallToe": "left_small_toe", "RSmallToe": "right_small_toe",
-             "LHeel": "left_heel", "RHeel": "right_heel"}
-    out = np.zeros((len(keys), 25, 3))
-    for op, label in names.items():
-        out[:, OPENPOSE_NAMES.index(op)] = keys[:, ANNY_KEYPOINTS.index(label)]
-    out[:, 1] = (out[:, 2] + out[:, 5]) / 2
-    out[:, 8] = (out[:, 9] + out[:, 12]) / 2
-    return out
 
 
 def camera_facing_smpl(n: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:

@@ -331,3 +331,20 @@ def test_the_pipeline_places_smplx_people_and_checks_the_body_model(tmp_path, sm
     anny_inp = SceneInput("photo", tmp_path, inp.image, camera, None, humans, "anny")
     with pytest.raises(ReconError, match="body=anny"):
         build_people(anny_inp, [], model, "cpu")
+
+
+def test_the_fast_keypoint_articulation_matches_the_full_mesh(body_model):
+    from recon.bodies import pose_preset
+    from recon.inputs.regressors.joint_sets import ANNY_KEYPOINTS
+
+    pose = torch.cat([body_model.pose_from_dict(pose_preset(n))
+                      for n in ("sitting", "swinging", "riding")])
+    phen = torch.tensor([[0.1, 0.5, 0.9, 0.2, 0.8, 0.5], [0.9, 0.7, 0.3, 0.7, 0.2, 0.4],
+                         [0.5, 0.5, 0.5, 0.5, 0.5, 0.5]])
+    fast = body_model.keypoint_articulation(list(ANNY_KEYPOINTS))
+    with torch.no_grad():
+        body = body_model.articulate(BodyParams(pose=pose, phenotype=phen), proxy=False)
+        keys, joints = fast(pose, phen)
+    full = body_model.keypoint_regressor(list(ANNY_KEYPOINTS))(body.vertices)
+    assert (keys - full).norm(dim=-1).max() < 1e-3
+    torch.testing.assert_close(joints, body.joints)

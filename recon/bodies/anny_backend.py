@@ -110,6 +110,44 @@ class AnnyBody:
         regressor = anny.KeypointsRegressor.coco(self._full, labels=list(labels))
         return lambda vertices: regressor({"vertices": vertices})
 
+    def keypoint_articulation(self, labels: list[str], vertices: tuple[int, ...] = (),
+                              min_weight: float = 1e-4):
+        """A fast stand-in for ``articulate`` when only keypoints and joints are needed: a
+        callable (pose (B, J, 3), phenotype (B, P)) -> ((B, K, 3) body-frame keypoints of
+        ``labels`` followed by the full-mesh ``vertices``, (B, J, 3) joints). It blends and
+        skins only the vertices that the keypoint regressor weights by more than
+        ``min_weight`` (weights renormalised per keypoint; about 1,200 of the 13,718 vertices
+        at 1e-4, keypoints within a millimetre)."""
+        import copy
+
+        import anny
+
+        dense = anny.KeypointsRegressor.coco(self._full, labels=list(labels))
+        weights = dense.regression_weights.to(self.device, self.dtype)  # (K, V)
+        weights = torch.where(weights.abs() > min_weight, weights, torch.zeros_like(weights))
+        picked = torch.zeros(len(vertices), weights.shape[1], dtype=self.dtype,
+                             device=self.device)
+        picked[torch.arange(len(vertices)), torch.tensor(vertices, dtype=torch.long)] = 1.0
+        weights = torch.cat([weights, picked])
+        support = torch.nonzero(weights.abs().sum(0) > 0)[:, 0]  # (S,)
+        weights = weights[:, support]
+        weights = weights / weights.sum(dim=1, keepdim=True)
+        sparse = copy.deepcopy(self._full)
+        for name in ("template_vertices", "vertex_bone_weights", "vertex_bone_indices",
+                     "base_mesh_vertex_indices"):
+            setattr(sparse, name, getattr(sparse, name)[support])
+        sparse.blendshapes = sparse.blendshapes[:, support]
+
+        def run(pose: torch.Tensor, phenotype: torch.Tensor):
+            params = BodyParams(pose=pose, phenotype=phenotype)
+            batch = params.batch_size
+            out = sparse(pose_parameters=self._deltas(params, batch),
+                         phenotype_kwargs=self._phenotype(params, batch))
+            keypoints = torch.einsum("ks,bsc->bkc", weights, self._native(out["vertices"]))
+            return keypoints, self._native(out["bone_poses"][..., :3, 3])
+
+        return run
+
     # -- parameters -----------------------------------------------------------------------
 
     def rest_params(self, batch_size: int = 1) -> BodyParams:

@@ -1,8 +1,8 @@
 """anny fitted to a regressor's 3-D keypoints: the path for SMPL-family output without the
 user's SMPL model files.
 
-Targets: the 25 points of ``joint_sets.ANNY_TARGETS`` (COCO-17, the feet, the hip joint
-centres) in the scene's camera frame (metres), with a per-target validity mask, and
+Targets: the 26 points of ``joint_sets.ANNY_TARGETS`` (COCO-17, the feet, the hip joint
+centres, the head top) in the scene's camera frame (metres), with a per-target validity mask, and
 optionally their pixels.
 Per person the fit chooses a start among the pose presets (each rigidly aligned to the
 targets, Kabsch), then refines, batched over people with Adam,
@@ -11,20 +11,21 @@ targets, Kabsch), then refines, batched over people with Adam,
         + w_pose |theta|^2 + w_phen |phi - 0.5|^2
 
 over the bones of :data:`FIT_BONES`, the phenotype (clamped to [0, 1]), the global rotation
-and the translation; K are anny's points (its shipped keypoint regressor and the
-``upperleg01`` bone heads), pi the pinhole
+and the translation; K are anny's points (its shipped keypoint regressor, the
+``upperleg01`` bone heads and the head-top vertex), pi the pinhole
 projection. The 2-D term is measured in metres at the keypoint's depth so that both terms
 share one unit.
 """
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import roma
 import torch
 
-from recon.bodies import POSE_PRESETS, BodyParams, pose_preset
+from recon.bodies import POSE_PRESETS, BodyParams, global_transform, pose_preset
 from recon.inputs.regressors.joint_sets import ANNY_KEYPOINTS, HIP_JOINT_BONES
 from recon.scene import Camera
 
@@ -37,9 +38,10 @@ FIT_BONES: tuple[str, ...] = (
 
 @dataclass(frozen=True)
 class FitSettings:
-    iterations: int = 120  # Adam steps, the learning rate decaying to 0 (cosine)
+    iterations: int = 150  # Adam steps, the learning rate decaying to 0 (cosine)
     lr: float = 0.08
     lr_phenotype: float = 0.1
+    polish: int = 30  # then L-BFGS iterations (0: none)
     weight_2d: float = 1.0
     pose_prior: float = 1e-4
     phenotype_prior: float = 1e-4
@@ -78,20 +80,45 @@ def _kabsch(source: torch.Tensor, target: torch.Tensor, weight: torch.Tensor
     return rot, t, ((residual * w[:, 0]).sum(-1)).sqrt()
 
 
+@functools.cache
+def head_top_vertex(model) -> int:
+    """The full-mesh vertex at the top of the head: the highest of the average rest body."""
+    with torch.no_grad():
+        rest = model.articulate(BodyParams(), proxy=False)
+    return int(rest.vertices[0, :, 1].argmin())
+
+
 def target_points(model):
-    """A callable: a PosedBody -> (B, 25, 3) its points in ANNY_TARGETS order."""
+    """A callable: a PosedBody -> (B, 26, 3) its points in ANNY_TARGETS order."""
     regress = model.keypoint_regressor(list(ANNY_KEYPOINTS))
     hips = [model.bone_names.index(b) for b in HIP_JOINT_BONES]
-    return lambda body: torch.cat([regress(body.vertices), body.joints[:, hips]], dim=1)
+    top = head_top_vertex(model)
+    return lambda body: torch.cat([regress(body.vertices), body.joints[:, hips],
+                                   body.vertices[:, top : top + 1]], dim=1)
 
 
-def _starts(model, regress, targets: torch.Tensor, weight: torch.Tensor):
+@functools.cache
+def _fast_points(model):
+    """A callable (pose, phenotype) -> (B, 26, 3) body-frame targets, skinning only the
+    vertices the keypoints need (``AnnyBody.keypoint_articulation``)."""
+    articulate = model.keypoint_articulation(list(ANNY_KEYPOINTS), (head_top_vertex(model),))
+    hips = [model.bone_names.index(b) for b in HIP_JOINT_BONES]
+
+    def points(pose: torch.Tensor, phenotype: torch.Tensor) -> torch.Tensor:
+        keys, joints = articulate(pose, phenotype)  # (B, 24, 3): keypoints, head top
+        return torch.cat([keys[:, :-1], joints[:, hips], keys[:, -1:]], dim=1)
+
+    return points
+
+
+def _starts(model, points, targets: torch.Tensor, weight: torch.Tensor):
     """Per person the best preset (N, J, 3) with its rotation (N, 3, 3) and translation."""
     names = list(POSE_PRESETS)
     poses = torch.cat([model.pose_from_dict(pose_preset(n)) for n in names])  # (P, J, 3)
     with torch.no_grad():
-        body = model.articulate(BodyParams(pose=poses), proxy=False)
-        keys = regress(body)  # (P, 25, 3)
+        phen = torch.full((len(names), len(model.phenotype_names)), 0.5, device=poses.device,
+                          dtype=poses.dtype)
+        keys = points(poses, phen)  # (P, 26, 3)
         rot, t, err = _kabsch(keys[None].expand(len(targets), -1, -1, -1),
                               targets[:, None].expand(-1, len(names), -1, -1), weight)
     best = err.argmin(dim=1)  # (N,)
@@ -102,17 +129,17 @@ def _starts(model, regress, targets: torch.Tensor, weight: torch.Tensor):
 def fit_anny(model, targets: torch.Tensor, valid: torch.Tensor, camera: Camera,
              targets_2d: torch.Tensor | None = None, settings: FitSettings = FitSettings(),
              start: BodyParams | None = None) -> AnnyFit:
-    """Fit N anny bodies to ``targets`` (N, 25, 3) camera-frame points (``valid`` (25,)
-    bool says which count; ``targets_2d`` (N, 25, 2) optional pixels under
+    """Fit N anny bodies to ``targets`` (N, 26, 3) camera-frame points (``valid`` (26,)
+    bool says which count; ``targets_2d`` (N, 26, 2) optional pixels under
     ``camera``). ``start`` (pose, phenotype, rotation, translation of N people) replaces the
     preset search."""
     device, dtype = model.device, model.dtype
     targets = targets.to(device, dtype)
     weight = valid.to(device, dtype)
-    regress = target_points(model)
+    points = _fast_points(model)
     n = len(targets)
     if start is None:
-        pose0, rot0, trans0 = _starts(model, regress, targets, weight)
+        pose0, rot0, trans0 = _starts(model, points, targets, weight)
         phen0 = torch.full((n, len(model.phenotype_names)), 0.5, device=device, dtype=dtype)
     else:
         pose0, phen0 = start.pose.to(device, dtype), start.phenotype.to(device, dtype)
@@ -130,16 +157,14 @@ def fit_anny(model, targets: torch.Tensor, valid: torch.Tensor, camera: Camera,
 
     def evaluate() -> tuple[torch.Tensor, torch.Tensor | None, torch.Tensor]:
         pose = fixed.index_copy(1, index, bones)
-        params = BodyParams(pose=pose, phenotype=phen, rotation=rotvec,
-                            translation=trans)
-        keys = regress(model(params, proxy=False))  # (N, 25, 3)
-        err3 = ((keys - targets) ** 2).sum(-1)  # (N, 25) m^2
+        keys = global_transform(points(pose, phen), rotvec, trans)  # (N, 26, 3)
+        err3 = ((keys - targets) ** 2).sum(-1)  # (N, 26) m^2
         err2 = None
         if targets_2d is not None:
             z = keys[..., 2].clamp(min=1e-3)
             pix = camera.f * keys[..., :2] / z[..., None] + keys.new_tensor(
                 [camera.cx, camera.cy])
-            err2 = ((pix - targets_2d) ** 2).sum(-1)  # (N, 25) px^2
+            err2 = ((pix - targets_2d) ** 2).sum(-1)  # (N, 26) px^2
         return err3, err2, keys
 
     def objective() -> torch.Tensor:
@@ -160,6 +185,20 @@ def fit_anny(model, targets: torch.Tensor, valid: torch.Tensor, camera: Camera,
         objective().backward()
         optimiser.step()
         schedule.step()
+        with torch.no_grad():
+            phen.clamp_(0.0, 1.0)
+    if settings.polish:
+        polish = torch.optim.LBFGS([bones, phen, rotvec, trans], lr=1.0,
+                                   max_iter=settings.polish, history_size=20,
+                                   line_search_fn="strong_wolfe")
+
+        def closure() -> torch.Tensor:
+            polish.zero_grad()
+            loss = objective()
+            loss.backward()
+            return loss
+
+        polish.step(closure)
         with torch.no_grad():
             phen.clamp_(0.0, 1.0)
     with torch.no_grad():

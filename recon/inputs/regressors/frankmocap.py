@@ -13,7 +13,7 @@ no change of focal length.
   ('smpl') and ``pred_output_list``, one dict per person: ``pred_body_pose`` (1, 72),
   ``pred_betas`` (1, 10), ``pred_camera`` [s, tx, ty], ``bbox_top_left`` (2,),
   ``bbox_scale_ratio`` (c = 224 / ratio, C = top_left + c / 2), and ``pred_joints_img``
-  (49, 3) in image pixels (the first 25 OpenPose BODY_25; depth scaled as x:
+  (49, 3) in image pixels (SPIN's 49: OpenPose BODY_25, then 24 extra; depth scaled as x:
   ``X = ((x - C) 2 / c - t) / s``, ``Z = 2 z / (c s)``).
 - EFT JSON: ``{"data": [{"parm_pose": (24, 3, 3), "parm_shape": (10,), "parm_cam": [s, tx,
   ty], "bbox_scale": c / 200, "bbox_center": C}, ...]}``; it has no 3-D joints.
@@ -29,7 +29,7 @@ import roma
 import torch
 
 from recon.errors import ReconError, input_error
-from recon.inputs.regressors.joint_sets import OPENPOSE_25, to_anny_keypoints
+from recon.inputs.regressors.joint_sets import SPIN_44, to_anny_keypoints
 from recon.inputs.regressors.people import SmplPeople, array, load_mapping, people_count
 from recon.scene import Camera
 
@@ -91,7 +91,7 @@ def read_frankmocap(path: Path, camera: Camera) -> SmplPeople:
               - cam[:, None, 1:]) / cam[:, None, :1]
         z = img[..., 2:] * 2 / (side * cam[:, 0])[:, None, None]
         keypoints, valid = to_anny_keypoints(np.concatenate([xy, z], -1) + transl[:, None],
-                                             OPENPOSE_25)
+                                             SPIN_44)
     return SmplPeople(source=path, fmt="frankmocap", model_type="smpl", camera=camera,
                       global_orient=pose[:, :3], body_pose=pose[:, 3:].reshape(n, 23, 3),
                       betas=betas, transl=transl, keypoints=keypoints, keypoint_valid=valid)

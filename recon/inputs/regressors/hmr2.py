@@ -12,7 +12,7 @@ writes from the model output and the demo's full-image camera (N people, stacked
 (N, 10), ``pred_cam_t_full`` (N, 3) the translation of the untranslated SMPL mesh
 (``cam_crop_to_full``), ``focal_length`` the demo's 5000 / 256 max(W, H) pixels (assumed when
 absent), principal point at the image centre; optional ``pred_keypoints_3d`` (N, 44, 3)
-untranslated joints, the first 25 in OpenPose BODY_25 order, and ``scores`` (N,).
+untranslated joints (OpenPose BODY_25, then SPIN's 19 extra joints), and ``scores`` (N,).
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ import numpy as np
 import roma
 import torch
 
-from recon.inputs.regressors.joint_sets import OPENPOSE_25, to_anny_keypoints
+from recon.inputs.regressors.joint_sets import SPIN_44, to_anny_keypoints
 from recon.inputs.regressors.people import SmplPeople, array, load_mapping, people_count, scalar
 from recon.scene import Camera
 
@@ -49,7 +49,7 @@ def read_hmr2(path: Path, width: int, height: int) -> SmplPeople:
     f = scalar(path, doc, "focal_length", HMR2_FOCAL / HMR2_CROP * max(width, height))
     keypoints = valid = None
     if joints is not None:
-        keypoints, valid = to_anny_keypoints(joints + cam_t[:, None], OPENPOSE_25)
+        keypoints, valid = to_anny_keypoints(joints + cam_t[:, None], SPIN_44)
     return SmplPeople(source=path, fmt="hmr2", model_type="smpl",
                       camera=Camera(f=f, cx=width / 2, cy=height / 2, width=width,
                                     height=height),

@@ -1,16 +1,18 @@
 """Named joints of the regressors' 3-D joint sets, matched to anny's points.
 
-The fit's 25 targets (:data:`ANNY_TARGETS`): the 23 keypoints anny ships vertex weights for
+The fit's 26 targets (:data:`ANNY_TARGETS`): the 23 keypoints anny ships vertex weights for
 (``anny.KeypointsRegressor.coco``: COCO-17 plus the big toe, small toe and heel of each foot),
-then the two hip joint centres (anny's ``upperleg01.L/R`` bone heads, SMPL's kinematic
-``left_hip`` / ``right_hip``), which fix the pelvis better than COCO's surface hips. Each table
-gives, per target, the index of the same point in a regressor's joint array (None where the
-set has no such point):
+the two hip joint centres (anny's ``upperleg01.L/R`` bone heads, SMPL's kinematic ``left_hip``
+/ ``right_hip``), which fix the pelvis better than COCO's surface hips, and the top of the
+head (anny's highest rest-pose vertex, the LSP "head top" of ROMP and SPIN's joint sets), which
+fixes the height. Each table gives, per target, the index of the same point in a regressor's
+joint array (None where the set has no such point):
 
 - ``ROMP_71`` (ROMP and BEV ``joints``): 24 SMPL joints, 30 extra joints, 17 H36M joints; the
   hips are the extra set's 2-D-dataset hips (45 R_Hip, 46 L_Hip), as ROMP itself maps COCO.
-- ``OPENPOSE_25``: the first 25 joints of HMR2's 44 ``pred_keypoints_3d`` and of FrankMocap's
-  49 ``pred_joints_img`` (OpenPose BODY_25 order).
+- ``SPIN_44``: HMR2's 44 ``pred_keypoints_3d`` and the first 44 of FrankMocap's 49
+  ``pred_joints_img``: OpenPose BODY_25, then SPIN's extra joints (LSP, MPII, H36M; the LSP
+  head top at 25 + 13).
 - SMPL-X (Multi-HMR ``j3d``): looked up by name in ``smplx.joint_names.JOINT_NAMES``.
 """
 
@@ -25,7 +27,8 @@ ANNY_KEYPOINTS: tuple[str, ...] = (
     "right_big_toe", "left_small_toe", "right_small_toe", "left_heel", "right_heel",
 )  # fmt: skip
 HIP_JOINT_BONES: tuple[str, ...] = ("upperleg01.L", "upperleg01.R")
-ANNY_TARGETS: tuple[str, ...] = ANNY_KEYPOINTS + ("left_hip_joint", "right_hip_joint")
+ANNY_TARGETS: tuple[str, ...] = ANNY_KEYPOINTS + ("left_hip_joint", "right_hip_joint",
+                                                   "head_top")
 
 # SMPL_24 + SMPL_EXTRA_30 (ROMP's names), then 17 H36M joints (indices 54-70).
 ROMP_NAMES: tuple[str, ...] = (
@@ -43,7 +46,7 @@ ROMP_71: tuple[int | None, ...] = tuple(ROMP_NAMES.index(n) for n in (
     "Nose", "L_Eye", "R_Eye", "L_Ear", "R_Ear", "L_Shoulder", "R_Shoulder", "L_Elbow",
     "R_Elbow", "L_Wrist", "R_Wrist", "L_Hip", "R_Hip", "L_Knee", "R_Knee", "L_Ankle", "R_Ankle",
     "L_BigToe", "R_BigToe", "L_SmallToe", "R_SmallToe", "L_Heel", "R_Heel", "L_Hip_SMPL",
-    "R_Hip_SMPL",
+    "R_Hip_SMPL", "Head_top",
 ))  # fmt: skip
 
 OPENPOSE_NAMES: tuple[str, ...] = (
@@ -52,11 +55,18 @@ OPENPOSE_NAMES: tuple[str, ...] = (
     "LBigToe", "LSmallToe", "LHeel", "RBigToe", "RSmallToe", "RHeel",
 )  # fmt: skip
 
-OPENPOSE_25: tuple[int | None, ...] = tuple(OPENPOSE_NAMES.index(n) for n in (
+SPIN_EXTRA_NAMES: tuple[str, ...] = (
+    "Right Ankle", "Right Knee", "Right Hip", "Left Hip", "Left Knee", "Left Ankle",
+    "Right Wrist", "Right Elbow", "Right Shoulder", "Left Shoulder", "Left Elbow", "Left Wrist",
+    "Neck (LSP)", "Top of Head (LSP)", "Pelvis (MPII)", "Thorax (MPII)", "Spine (H36M)",
+    "Jaw (H36M)", "Head (H36M)",
+)  # fmt: skip
+
+SPIN_44: tuple[int | None, ...] = tuple(OPENPOSE_NAMES.index(n) for n in (
     "Nose", "LEye", "REye", "LEar", "REar", "LShoulder", "RShoulder", "LElbow", "RElbow",
     "LWrist", "RWrist", "LHip", "RHip", "LKnee", "RKnee", "LAnkle", "RAnkle", "LBigToe",
     "RBigToe", "LSmallToe", "RSmallToe", "LHeel", "RHeel",
-)) + (None, None)  # fmt: skip
+)) + (None, None, len(OPENPOSE_NAMES) + SPIN_EXTRA_NAMES.index("Top of Head (LSP)"))  # fmt: skip
 
 
 def smplx_table() -> tuple[int | None, ...]:
@@ -65,13 +75,13 @@ def smplx_table() -> tuple[int | None, ...]:
     from smplx.joint_names import JOINT_NAMES
 
     names = [None if n.endswith("_hip") else n for n in ANNY_KEYPOINTS]
-    names += ["left_hip", "right_hip"]
+    names += ["left_hip", "right_hip", None]
     return tuple(JOINT_NAMES.index(n) if n in JOINT_NAMES else None for n in names)
 
 
 def to_anny_keypoints(joints: np.ndarray, table: tuple[int | None, ...]
                       ) -> tuple[np.ndarray, np.ndarray]:
-    """(N, K, D) joints of a set -> (N, 25, D) in ANNY_TARGETS order and a (25,) bool of
+    """(N, K, D) joints of a set -> (N, 26, D) in ANNY_TARGETS order and a (26,) bool of
     the targets the set has (the others are zero)."""
     out = np.zeros((joints.shape[0], len(ANNY_TARGETS), joints.shape[2]))
     valid = np.array([k is not None and k < joints.shape[1] for k in table])

@@ -22,7 +22,7 @@ writes next to the demo from the per-person dicts it returns (N people, stacked)
 
 The anny export is converted to this project's anny rig: the shared bones keep their world
 rotations (the root's becomes the global rotation), the phenotypes are copied, and a short
-refinement on the exported body's 25 fit targets (``joint_sets.ANNY_TARGETS``) absorbs the
+refinement on the exported body's 26 fit targets (``joint_sets.ANNY_TARGETS``) absorbs the
 small differences between the two rigs' rest skeletons (up to ~2 cm).
 """
 
@@ -53,6 +53,7 @@ from recon.scene import Camera
 
 ANNY_RIG_BONES = 163
 REFINE = FitSettings(iterations=60, lr=0.01, lr_phenotype=0.01)
+HAS_TARGET = torch.tensor([n != "head_top" for n in ANNY_TARGETS])  # the rigs' tops differ
 
 
 def export_camera(path: Path, doc: dict, width: int, height: int) -> Camera:
@@ -132,14 +133,14 @@ def read_multihmr_anny(path: Path, camera: Camera, device="cpu") -> list[HumanIn
         full_keys = anny.KeypointsRegressor.coco(full, labels=list(ANNY_KEYPOINTS))
         heads = out["bone_poses"][:, :, :3, 3] + offset[:, None]  # (N, 163, 3)
         hips = heads[:, [names.index(b) for b in HIP_JOINT_BONES]]
-        targets = torch.cat([full_keys({"vertices": out["vertices"]}) + offset[:, None], hips],
-                            dim=1)  # (N, 25, 3)
+        keys = full_keys({"vertices": out["vertices"]}) + offset[:, None]  # (N, 23, 3)
+        targets = torch.cat([keys, hips, torch.zeros_like(hips[:, :1])], dim=1)  # (N, 26, 3)
         start = _transfer(out, names, ours, heads, torch.as_tensor(shape[:, :6], **kw), kw)
     anchor = targets[:, 11:13].mean(1).double().cpu().numpy()
     shift = torch.as_tensor(refocus(anchor, own, camera) - anchor, **kw)
     start = BodyParams(pose=start.pose, phenotype=start.phenotype, rotation=start.rotation,
                        translation=start.translation + shift)
-    fit = fit_anny(ours, targets + shift[:, None], torch.ones(len(ANNY_TARGETS), dtype=bool),
+    fit = fit_anny(ours, targets + shift[:, None], HAS_TARGET,
                    camera, start=start, settings=REFINE)
     params = BodyParams(pose=fit.pose, phenotype=fit.phenotype, rotation=fit.rotation,
                         translation=fit.translation)

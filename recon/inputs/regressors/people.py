@@ -31,8 +31,8 @@ class SmplPeople:
     pelvis (the point the global orientation turns about), when the file gives it; otherwise
     ``transl``: (N, 3) smplx translation (pelvis = the model's rest pelvis of ``betas`` +
     transl). ``verts``: (N, V, 3) the regressor's own mesh in the camera frame, when saved.
-    ``keypoints``: (N, 25, 3) camera-frame points in ``joint_sets.ANNY_TARGETS`` order with
-    ``keypoint_valid`` (25,) bool; ``keypoints_2d``: (N, 25, 2) pixels when the file has them.
+    ``keypoints``: (N, 26, 3) camera-frame points in ``joint_sets.ANNY_TARGETS`` order with
+    ``keypoint_valid`` (26,) bool; ``keypoints_2d``: (N, 26, 2) pixels when the file has them.
     ``camera``: the full-image camera the regressor's metric output assumes.
     """
 
