@@ -348,3 +348,60 @@ def test_the_fast_keypoint_articulation_matches_the_full_mesh(body_model):
     full = body_model.keypoint_regressor(list(ANNY_KEYPOINTS))(body.vertices)
     assert (keys - full).norm(dim=-1).max() < 1e-3
     torch.testing.assert_close(joints, body.joints)
+
+
+def test_frankmocap_image_joints_and_hmr2_keypoints_become_metric_camera_points(tmp_path):
+    """FrankMocap's pred_joints_img (x = (s X + t) c / 2 + C, z = s Z c / 2) and HMR2's
+    untranslated pred_keypoints_3d come back as the camera-frame joints they were made from."""
+    from recon.inputs.regressors import read_smpl_family
+    from recon.inputs.regressors.joint_sets import ANNY_TARGETS, SPIN_44
+
+    rng = np.random.default_rng(9)
+    local = rng.normal(0, 0.4, (1, 49, 3))  # SMPL-frame joints, no translation
+    s, t, side, centre = 0.8, np.array([0.1, 0.05]), 300.0, np.array([350.0, 220.0])
+    img = np.concatenate([(s * local[..., :2] + t) * side / 2 + centre,
+                          s * local[..., 2:] * side / 2], axis=-1)
+    thetas, betas = camera_facing_smpl(1)
+    entry = {"pred_body_pose": thetas, "pred_betas": betas, "pred_camera": [s, *t],
+             "bbox_top_left": centre - side / 2, "bbox_scale_ratio": 224 / side,
+             "pred_joints_img": img[0]}
+    path = tmp_path / "mocap.pkl"
+    with open(path, "wb") as file:
+        pickle.dump({"smpl_type": "smpl", "pred_output_list": [entry, None]}, file)
+    camera = Camera.default(W, H)
+    people = read_smpl_family(path, "frankmocap", camera)
+    expect = local + people.transl[:, None]
+    used = [i for i, k in enumerate(SPIN_44) if k is not None]
+    np.testing.assert_allclose(people.keypoints[:, used],
+                               expect[:, [SPIN_44[i] for i in used]], atol=1e-9)
+    assert ANNY_TARGETS[SPIN_44.index(38)] == "head_top"
+    np.testing.assert_allclose(pixel(camera, people.transl)[0], t * side / 2 + centre, atol=1e-9)
+
+    cam_t = np.array([[0.2, 0.1, 30.0]])
+    rot = roma.rotvec_to_rotmat(torch.as_tensor(thetas.reshape(1, 24, 3))).numpy()
+    path = tmp_path / "hmr2.npz"
+    np.savez(path, global_orient=rot[:, :1], body_pose=rot[:, 1:], betas=betas,
+             pred_cam_t_full=cam_t, pred_keypoints_3d=local[:, :44])
+    people = read_smpl_family(path, "hmr2", camera)
+    assert people.camera.f == pytest.approx(5000 / 256 * 640)
+    np.testing.assert_allclose(people.keypoints[:, used],
+                               local[:, [SPIN_44[i] for i in used]] + cam_t[:, None])
+    np.testing.assert_allclose(people.body_pose, thetas[:, 3:].reshape(1, 23, 3), atol=1e-9)
+
+
+def test_multihmr_smplx_layout(tmp_path):
+    from recon.inputs.regressors import read_smpl_family
+
+    rotvec = np.arange(2 * 53 * 3, dtype=float).reshape(2, 53, 3) / 1000
+    path = tmp_path / "mhmr.npz"
+    np.savez(path, rotvec=rotvec, shape=np.zeros((2, 10)), transl_pelvis=[[0, 0, 3.0]] * 2,
+             K=romp_camera(W, H).K)
+    people = read_smpl_family(path, "multihmr-smplx", Camera.default(W, H))
+    assert people.model_type == "smplx" and people.body_pose.shape == (2, 54, 3)
+    np.testing.assert_array_equal(people.global_orient, rotvec[:, 0])
+    np.testing.assert_array_equal(people.body_pose[:, :21], rotvec[:, 1:22])  # body
+    np.testing.assert_array_equal(people.body_pose[:, 21], rotvec[:, 52])  # jaw (joint 22)
+    np.testing.assert_array_equal(people.body_pose[:, 24:39], rotvec[:, 22:37])  # left hand
+    np.testing.assert_array_equal(people.body_pose[:, 39:54], rotvec[:, 37:52])  # right hand
+    assert people.camera.f == pytest.approx(romp_camera(W, H).f)
+    np.testing.assert_array_equal(people.pelvis, [[0, 0, 3.0]] * 2)
