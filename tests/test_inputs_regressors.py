@@ -405,3 +405,13 @@ def test_multihmr_smplx_layout(tmp_path):
     np.testing.assert_array_equal(people.body_pose[:, 39:54], rotvec[:, 37:52])  # right hand
     assert people.camera.f == pytest.approx(romp_camera(W, H).f)
     np.testing.assert_array_equal(people.pelvis, [[0, 0, 3.0]] * 2)
+
+
+def test_an_smpl_file_for_smplx_output_is_refused(tmp_path, smpl_file):
+    path = tmp_path / "mhmr.npz"
+    np.savez(path, rotvec=np.zeros((1, 53, 3)), shape=np.zeros((1, 10)),
+             transl_pelvis=[[0, 0, 3.0]], K=romp_camera(W, H).K)
+    with pytest.raises(ReconError) as err:
+        read_people(path, "multihmr-smplx", Camera.default(W, H), smpl_model=smpl_file)
+    text = one_line(err)
+    assert str(smpl_file) in text and "SMPL" in text and "SMPLX model file" in text
