@@ -46,9 +46,9 @@ def photo(tmp_path_factory, body_model):
 
 
 def test_import_then_eval_scores_the_imported_people(photo):
-    out = photo / "romp_scene"
+    out, job = photo / "romp_scene", photo / "sweep" / "romp"
     result = run("recon-import", photo / "photo.npz", "--format", "romp", "--image",
-                 photo / "photo.png", "--out", out)
+                 photo / "photo.png", "--out", out, "--job", job, "--gt", photo / "gt")
     assert result.returncode == 0, result.stderr
     scene = read_scene(out)
     assert [i.id for i in scene.humans()] == ["h0", "h1"]
@@ -66,6 +66,13 @@ def test_import_then_eval_scores_the_imported_people(photo):
         assert metrics[key] is not None and np.isfinite(metrics[key]), key
     assert metrics["PCDR"] == 100.0 and metrics["trans_err_H_m"] < 0.03
     assert metrics["E_H-depth"] < 5.0
+    in_job = json.loads((job / "scenes" / "romp_scene" / "metrics.json").read_text())
+    assert in_job["PCDR"] == metrics["PCDR"] and in_job["E_H-col"] == metrics["E_H-col"]
+    result = run("recon-report", photo / "sweep", "--pictures", "0")
+    assert result.returncode == 0, result.stderr
+    table = (photo / "sweep" / "report.md").read_text().split("## Table 1")[1]
+    row = next(line for line in table.splitlines() if line.startswith("| romp / none"))
+    assert "| 100 (n=1) |" in row  # PCDR, as a row beside the other jobs
 
 
 def test_bad_input_is_one_line_and_leaves_nothing(photo, tmp_path):
@@ -90,6 +97,9 @@ def test_bad_input_is_one_line_and_leaves_nothing(photo, tmp_path):
                  "--out", out)
     assert result.returncode != 0 and "cam_trans[0, 1]" in result.stderr
     assert not out.exists() and not list(tmp_path.glob(".scene.*"))
+    result = run("recon-import", photo / "photo.npz", "--format", "romp", "--image",
+                 photo / "photo.png", "--out", out, "--gt", photo / "gt")
+    assert result.returncode != 0 and "--gt" in result.stderr and not out.exists()
     out.mkdir()
     result = run("recon-import", photo / "photo.npz", "--format", "romp", "--image",
                  photo / "photo.png", "--out", out)

@@ -1,7 +1,7 @@
 """``recon-import``: another method's people as a ``recon-scene/1`` folder, for ``recon-eval``.
 
     recon-import FILE --format romp|bev|hmr2|multihmr --image IMAGE [--smpl-model FILE]
-                 --out SCENE_DIR
+                 --out SCENE_DIR [--job JOB_DIR [--gt GT]]
 
 The people stay where the method put them: the scene's camera is the method's own (ROMP /
 BEV: 60 degrees over the long side; HMR2: 5000 / 256 max(W, H) unless the file says; Multi-HMR:
@@ -9,7 +9,8 @@ its ``K``), so the scores are those of its output as is. With ``--smpl-model`` t
 the method's SMPL / SMPL-X meshes; without, anny fitted to the file's 3-D joints stands in for
 them (``recon.inputs.regressors``). Each person's visible mask is its part of a render of all
 the imported meshes (the front mesh per pixel). None of these formats carries objects.
-The folder is written whole or not at all.
+The folder is written whole or not at all. With ``--job`` the scene is also added to a job
+folder (``recon.inputs.import_job``) that ``recon-report`` reads beside ``recon-run``'s.
 """
 
 from __future__ import annotations
@@ -40,6 +41,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--smpl-model", help="SMPL / SMPL-X model file: the method's own "
                         "meshes (without: anny fitted to its joints)")
     parser.add_argument("--out", required=True, help="scene folder to write (must not exist)")
+    parser.add_argument("--job", help="also add the scene to this job folder (one per "
+                        "method), for recon-report")
+    parser.add_argument("--gt", help="with --job: the photo's ground-truth scene folder, to "
+                        "score against")
     parser.add_argument("--device", default="cpu", help="torch device (default cpu)")
     return parser
 
@@ -153,8 +158,18 @@ def import_scene(file: Path, fmt: str, image_path: Path, out: Path,
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
+        if args.gt and not args.job:
+            raise ReconError("option --gt is given without --job; expected both (the ground "
+                             "truth scores the scene in the job folder)")
         path = import_scene(Path(args.file), args.format, Path(args.image), Path(args.out),
                             smpl_model=args.smpl_model, device=args.device)
+        if args.job:
+            from recon.inputs.import_job import add_to_job
+
+            out = Path(args.out)
+            add_to_job(Path(args.job), out.name, out, args.format,
+                       Path(args.gt) if args.gt else None)
+            print(f"recon-import: added {out.name} to {args.job}")
     except ReconError as err:
         print(f"recon-import: {err}", file=sys.stderr)
         return 2
