@@ -97,7 +97,7 @@ def test_a_different_scene_focal_keeps_the_pixels_and_scales_depth(tmp_path, smp
     after = before + shift.mean(0)
     assert after[2] == pytest.approx(before[2] * 640 / romp.f)
     np.testing.assert_allclose(pixel(photo, after), pixel(romp, before), atol=1e-4)
-    assert humans[0].extra["age_offset"] == [0.1]
+    assert humans[0].extra["age_offset"] == 0.1
 
 
 def test_hmr2_rotation_matrices_and_full_image_translation(tmp_path, smpl_file):

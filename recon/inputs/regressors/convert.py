@@ -35,7 +35,8 @@ VERIFY_TOL_M = 0.02  # RMS mismatch between the file's mesh and the user's model
 def _extra(people: SmplPeople, k: int, **more) -> dict:
     cam = people.camera
     return {"source": people.fmt, "file": str(people.source), "f_assumed": round(cam.f, 3),
-            "principal_point_assumed": [round(cam.cx, 3), round(cam.cy, 3)], **people.notes,
+            "principal_point_assumed": [round(cam.cx, 3), round(cam.cy, 3)],
+            **{key: v[k] if isinstance(v, list) else v for key, v in people.notes.items()},
             **{key: (round(float(v[k]), 5) if v is not None else None)
                for key, v in more.items()}}
 

@@ -33,7 +33,8 @@ class SmplPeople:
     transl). ``verts``: (N, V, 3) the regressor's own mesh in the camera frame, when saved.
     ``keypoints``: (N, 26, 3) camera-frame points in ``joint_sets.ANNY_TARGETS`` order with
     ``keypoint_valid`` (26,) bool; ``keypoints_2d``: (N, 26, 2) pixels when the file has them.
-    ``camera``: the full-image camera the regressor's metric output assumes.
+    ``camera``: the full-image camera the regressor's metric output assumes. ``notes``: what
+    else each person's ``extra`` should record (a list: one value per person).
     """
 
     source: Path
