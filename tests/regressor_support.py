@@ -10,7 +10,7 @@ import numpy as np
 import roma
 import torch
 
-from recon.bodies import BodyParams, pose_preset
+from recon.bodies import BodyParams, load_body_model, pose_preset
 from recon.data.templates import PHENOTYPE_RANGES
 from recon.inputs.regressors.anny_fit import target_points
 from recon.inputs.regressors.joint_sets import (
@@ -116,3 +116,23 @@ def camera_facing_smpl(n: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
         thetas[k, :3] = roma.rotmat_to_rotvec(yaw @ flip).numpy()
         thetas[k, 3:] = rng.normal(0, 0.2, 69)
     return thetas, rng.normal(0, 1.0, (n, 10))
+
+
+def placed(humans, body, camera, smpl_file=None):
+    """(N, V, 3) the HumanInit bodies in ``camera``, as the method places them."""
+    kw = {"model_path": smpl_file} if body == "smplx" else {}
+    model = load_body_model(body, dtype=torch.float64, **kw)
+    out = []
+    for h in humans:
+        params = BodyParams(
+            pose=model.pose_from_dict({k: torch.tensor(v) for k, v in h.pose.items()}),
+            phenotype=torch.tensor([[h.phenotype[n] for n in model.phenotype_names]],
+                                   dtype=torch.float64),
+            rotation=torch.tensor([h.rotation], dtype=torch.float64),
+            translation=torch.tensor([h.camera.translation(camera.f)], dtype=torch.float64))
+        out.append(model(params, proxy=False).vertices[0].numpy())
+    return np.stack(out)
+
+
+def pixel(camera, points):
+    return camera.f * points[..., :2] / points[..., 2:] + [camera.cx, camera.cy]
