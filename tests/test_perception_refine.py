@@ -181,3 +181,29 @@ def test_bad_inputs_are_named():
         refine_object_masks(painted.image, small, 0, SEGMENTER, inpainter)
     with pytest.raises(ReconError, match="dilate"):
         refine_object_masks(painted.image, found, 0, SEGMENTER, inpainter, dilate=-1)
+
+
+def test_file_only_detections_are_re_segmented_by_the_box_prompted_segmenter():
+    """Detections read from a file cannot be re-run on an inpainted crop: the box-prompted
+    segmenter re-segments the object there, seeded by its box and mask, and recovers the part
+    of a bar that a person hid (the middle cases, where the hidden part lies inside the
+    visible box)."""
+    from recon.perception.redetect import redetector_for
+    from recon.perception.refine import square_crop_box
+
+    inpainter = make_inpainter("telea")
+    for seed, name in enumerate(("middle", "middle-tilted-hard")):
+        cat, centre, length, width, angle, xs, hard = CASES[name]
+        painted = bar_and_people(cat, centre, length, width, angle, xs, seed, hard)
+        found = SEGMENTER.detect(painted.image)  # stands in for a detector's results file
+        i = _object_index(found, cat)
+        crop = square_crop_box(found[i].bbox, SHAPE, 0.3)
+        chosen = redetector_for("coco", found[i], crop)
+        assert chosen.note and "box-prompted" in chosen.note
+        assert redetector_for("colour_key", found[i], crop).note is None
+        result = refine_object_masks(painted.image, found, i, chosen.detector, inpainter,
+                                     iou_threshold=0.01)
+        assert result.subsets[1].ok, result.subsets[1].skip_reason
+        plain = iou(result.subsets[0].refined_mask, painted.amodal[0])
+        refined = iou(result.subsets[1].refined_mask, painted.amodal[0])
+        assert refined > plain + 0.05, (name, plain, refined)
