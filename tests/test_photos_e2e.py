@@ -46,7 +46,7 @@ def run(tmp_path_factory):
     scene = work / "photos" / "astronaut"
     prepare(work, env, work / "astronaut.jpg", scene, work / "boxes.json")
     done = subprocess.run([str(BIN / "recon-synth"), "--out", str(work / "synth"), "--seed",
-                           "0", "--count", "1", "--kind", "occluded"], env=env, capture_output=True,
+                           "0", "--count", "1", "--kind", "occluded", "--version", "v1"], env=env, capture_output=True,
                           text=True, timeout=600)
     assert done.returncode == 0, done.stderr
     (synth,) = (work / "synth").iterdir()
