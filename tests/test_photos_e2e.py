@@ -46,8 +46,8 @@ def run(tmp_path_factory):
     scene = work / "photos" / "astronaut"
     prepare(work, env, work / "astronaut.jpg", scene, work / "boxes.json")
     done = subprocess.run([str(BIN / "recon-synth"), "--out", str(work / "synth"), "--seed",
-                           "0", "--count", "1", "--kind", "occluded", "--version", "v1"], env=env, capture_output=True,
-                          text=True, timeout=600)
+                           "0", "--count", "1", "--kind", "occluded", "--version", "v1"],
+                          env=env, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr
     (synth,) = (work / "synth").iterdir()
     gt = json.loads((synth / "gt" / "scene.json").read_text())
