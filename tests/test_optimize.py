@@ -234,3 +234,17 @@ def test_depth_search_leaves_a_right_order_alone_and_the_collision_weights_ramp(
     assert _ramped(w, ramp, 2)["ho_collision"] == pytest.approx(4 * w["ho_collision"])
     assert {k: v for k, v in last.items() if "collision" not in k} == \
         {k: v for k, v in w.items() if "collision" not in k}
+
+
+def test_subset_rules_compare_what_they_say():
+    """The paper's rule takes the lowest L_occ-sil; the IoU rule the best-explained target,
+    whatever its size."""
+    from recon.optimize.objects import Candidate, FitResult, _better
+
+    cand = Candidate((), np.zeros((2, 2), bool), None)
+    small_target = FitResult("a", cand, torch.eye(3), torch.zeros(3), 0.0, loss=0.01, iou=0.70)
+    recovered = FitResult("a", cand, torch.eye(3), torch.zeros(3), 0.0, loss=0.03, iou=0.90)
+    assert _better(small_target, recovered, "loss") and not _better(recovered, small_target,
+                                                                     "loss")
+    assert _better(recovered, small_target, "iou") and not _better(small_target, recovered,
+                                                                    "iou")

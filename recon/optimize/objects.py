@@ -52,6 +52,7 @@ class ObjectStageSettings:
     use_eta: bool = True
     crop_expansion: float = 0.3
     seed: int = 0
+    subset_rule: str = "iou"  # how the occluder subset is chosen (SUBSET_RULES, best_fit)
 
 
 @dataclass(frozen=True)
@@ -71,6 +72,10 @@ class FitResult:
     uvl: Tensor  # (3,)
     log_s: float
     loss: float
+    iou: float = 0.0  # soft IoU of the fitted silhouette with the target on eta's pixels
+
+
+SUBSET_RULES = ("loss", "iou")
 
 
 def hypothesis_rotations(count: int, seed: int, dtype=torch.float32) -> Tensor:
@@ -132,6 +137,18 @@ def _loss(world: Tensor, faces: Tensor, crop: Camera, tgt: _Target, edge_weight:
     return terms.mask + edge_weight * terms.edge  # (B,)
 
 
+def _soft_iou(world: Tensor, faces: Tensor, crop: Camera, tgt: _Target) -> float:
+    """Soft IoU of the rendered silhouette of ``world`` (1, V, 3) with the target, counting
+    only the pixels eta keeps."""
+    with torch.no_grad():
+        sil = render_meshes(list(world), faces, crop, settings=RenderSettings(),
+                            with_depth=False).silhouette[0]
+        keep = torch.ones_like(sil) if tgt.eta is None else tgt.eta
+        inter = (keep * sil * tgt.target).sum()
+        union = (keep * (sil + tgt.target - sil * tgt.target)).sum()
+        return float(inter / union) if float(union) > 0 else 0.0
+
+
 def _optimise(v, faces, R0, uvl, log_s, crop, tgt, settings, iterations, intrinsics):
     omega = torch.zeros(len(R0), 3, dtype=v.dtype, device=v.device, requires_grad=True)
     uv = uvl[:, :2].clone().requires_grad_(True)
@@ -186,18 +203,29 @@ def fit_candidate(v: Tensor, faces: Tensor, exemplar: str, extent: float, log_s:
                                    _Target(cand, coarse, camera, settings, device), settings,
                                    settings.coarse_iterations, intrinsics)
     keep = torch.argsort(best)[: settings.keep]
-    R, uvl, best, hist2 = _optimise(v, faces, R[keep], uvl[keep], log_s, fine,
-                                    _Target(cand, fine, camera, settings, device), settings,
-                                    settings.iterations, intrinsics)
+    fine_target = _Target(cand, fine, camera, settings, device)
+    R, uvl, best, hist2 = _optimise(v, faces, R[keep], uvl[keep], log_s, fine, fine_target,
+                                    settings, settings.iterations, intrinsics)
     k = int(torch.argmin(best))
     record.add({"fit_loss": hist2[-1]})
-    return FitResult(exemplar, cand, R[k], uvl[k].detach(), log_s, float(best[k]))
+    iou = _soft_iou(_batched_world(v, R[k:k + 1], torch.zeros(1, 3, dtype=dtype, device=device),
+                                   uvl[k:k + 1], log_s, intrinsics), faces, fine, fine_target)
+    return FitResult(exemplar, cand, R[k], uvl[k].detach(), log_s, float(best[k]), iou)
 
 
 def best_fit(category: str, exemplars, candidates: list[Candidate], visible: np.ndarray,
              camera: Camera, scale_mean: float, settings: ObjectStageSettings,
              record: StageRecord, device) -> FitResult:
-    """Fit every exemplar to every candidate target; the lowest L_occ-sil wins."""
+    """Fit every exemplar to every candidate target and choose by ``settings.subset_rule``.
+
+    ``"loss"`` is the paper's rule: the lowest L_occ-sil wins. It compares sums over different
+    targets: the plain candidate's eta ignores the occluded pixels, so it has fewer pixels to
+    explain and usually wins even when an inpainted target recovered the hidden part.
+    ``"iou"`` (the default) scores each fit by the soft IoU of its silhouette with its own
+    target on the pixels eta keeps: a ratio, so a larger recovered target is not penalised
+    for its size, and a fit that explains its target well wins whatever the target's area.
+    Measured against the paper's rule on synth-v2's occluded kind: ``benchmarks/occlusion.py``.
+    """
     best: FitResult | None = None
     log_s = math.log(scale_mean)
     for ex in exemplars:
@@ -209,11 +237,17 @@ def best_fit(category: str, exemplars, candidates: list[Candidate], visible: np.
                 continue
             result = fit_candidate(v, faces, ex.name, extent, log_s, cand, camera, visible,
                                    settings, record)
-            if best is None or result.loss < best.loss:
+            if best is None or _better(result, best, settings.subset_rule):
                 best = result
     if best is None:
         raise ReconError(f"{category} object: every candidate target mask is empty")
     return best
+
+
+def _better(a: FitResult, b: FitResult, rule: str) -> bool:
+    if rule == "iou":
+        return a.iou > b.iou or (a.iou == b.iou and a.loss < b.loss)
+    return a.loss < b.loss
 
 
 def object_fit(object_id: str, category: str, exemplar, result: FitResult,
