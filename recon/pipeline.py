@@ -17,7 +17,7 @@ scene folder and returns scenes in the exchange format plus the stages' loss his
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -61,6 +61,7 @@ class SceneOutcome:
     init: Scene
     result: Scene
     stages: list[StageRecord]
+    object_fits: list[ObjectFit] = field(default_factory=list)  # stage 2's fits, as chosen
 
 
 def load_scene_input(folder: str | Path, assume_default_focal: bool = False) -> SceneInput:
@@ -160,7 +161,7 @@ def reconstruct_scene(inp: SceneInput, cfg, tracker=None, cache: DiskCache | Non
     result = to_scene(inp, people, objects, model, stage="result", initial=False)
     _log_meshes(tracker, people, objects, with_faces=False)
     _log_outcome(tracker, inp, init, stages)
-    return SceneOutcome(init=init, result=result, stages=stages)
+    return SceneOutcome(init=init, result=result, stages=stages, object_fits=objects)
 
 
 def _body_kwargs(cfg) -> dict:
