@@ -22,15 +22,22 @@ from omegaconf import MISSING, DictConfig, OmegaConf
 from recon.errors import input_error
 
 CONFIG_DIR = Path(__file__).resolve().parents[1] / "conf"
-METHODS = ("ours", "phosa", "independent")
-ABLATIONS = ("full", "no_collision", "no_depth", "no_interaction", "no_occ_sil")
+METHODS = ("ours", "paper", "phosa", "independent")
+# The paper's own components (Table 3's first block) and the extras ours adds to the paper
+# (its second block); each ablation file says which block it belongs to (AblationConfig.group).
+PAPER_ABLATIONS = ("no_collision", "no_depth", "no_interaction", "no_occ_sil", "no_inpaint")
+EXTRA_ABLATIONS = ("no_depth_search", "no_pair_depth", "no_collision_ramp", "no_reprojection",
+                   "no_human_scale_prior")
+ABLATIONS = ("full", *PAPER_ABLATIONS, *EXTRA_ABLATIONS)
+ABLATION_GROUPS = ("none", "paper", "extra")
+EXTRAS = ("depth_search", "pair_depth", "collision_ramp", "reprojection", "human_scale_prior")
 DETECTORS = ("colour_key", "coco")
 BODY_MODELS = ("anny", "smplx")
 INPAINTERS = ("telea", "ns", "biharmonic")
 DEVICES = ("cpu", "cuda", "auto")
 TRACKERS = ("rerun", "none")
 HUMAN_DOF = ("rotation", "translation", "scale")
-DEPTH_NORMALISATIONS = ("image", "pair")
+DEPTH_NORMALISATIONS = ("image", "pair", "phosa")
 
 
 @dataclass
@@ -58,10 +65,8 @@ class BodyConfig:
 @dataclass
 class HumanWeights:
     collision: float = 10.0
-    depth: float = 300.0
+    depth: float = 1.0  # PHOSA's ordinal depth (pixel sum at 640 px / pairs)
     interaction: float = 0.01
-    scale_prior: float = 10.0
-    reprojection: float = 50.0  # keeps each person's image position (not ablated)
 
 
 @dataclass
@@ -88,15 +93,14 @@ class ObjectsStage:
 @dataclass
 class JointWeights:
     h_collision: float = 10.0
-    h_depth: float = 10.0
+    h_depth: float = 1.0
     h_interaction: float = 0.01
     ho_collision: float = 10.0
-    ho_depth: float = 10.0
+    ho_depth: float = 1.0
     ho_interaction: float = 0.05
     ho_interaction_fine: float = 0.2
     occ_sil: float = 10.0
     scale_prior: float = 0.1
-    reprojection: float = 50.0
 
 
 @dataclass
@@ -106,20 +110,107 @@ class JointStage:
     lr: float = 0.01
     optimise_humans: list[str] = field(default_factory=lambda: ["translation", "scale"])
     lr_rotation: float = 0.003  # objects' rotation (axis-angle, rad per step)
-    # human-object collision ignores hands and the gripped part of held objects (off: it
-    # lowered E_HO-depth on synth-v1 but raised collisions on a held-out suite)
+    # human-object collision ignores hands and the gripped part of held objects
     grip_exclusion: bool = False
-    # how the depth-order terms are normalised: "image" (mean over the image's pixels) or
-    # "pair" (per pair, mean over its contested pixels; recon.losses.depth_order)
-    depth_normalisation: str = "pair"
-    # the collision weights grow geometrically to this multiple over the iterations
-    collision_ramp: float = 20.0
-    # candidate depths per instance tried along its viewing rays before the gradient steps
-    # (0: off), within exp(+-depth_search_range) of where it is
-    depth_search: int = 9
-    depth_search_range: float = 0.4
-    depth_search_people: bool = True  # people slide too (before the objects)
     weights: JointWeights = field(default_factory=JointWeights)
+
+
+@dataclass
+class DepthSearchExtra:
+    """Before the joint stage's steps, slide each instance along its viewing rays."""
+
+    enabled: bool = False
+    candidates: int = 9  # depths tried per instance
+    range: float = 0.4  # within exp(+-range) of where it is
+    people: bool = True  # people slide too (before the objects)
+
+
+@dataclass
+class PairDepthExtra:
+    """Depth order as a mean over each pair's contested pixels (joint stage) and a mean over
+    the image (human stage), with these weights, instead of PHOSA's pixel sums."""
+
+    enabled: bool = False
+    humans_depth: float = 300.0  # human stage, mean over the image's pixels
+    h_depth: float = 10.0  # joint stage, per pair
+    ho_depth: float = 10.0
+
+
+@dataclass
+class CollisionRampExtra:
+    enabled: bool = False
+    factor: float = 20.0  # collision weights grow geometrically to this multiple
+
+
+@dataclass
+class ReprojectionExtra:
+    """Keep each person's image position (centroid reprojection) in both stages."""
+
+    enabled: bool = False
+    humans: float = 50.0
+    joint: float = 50.0
+
+
+@dataclass
+class HumanScalePriorExtra:
+    """A scale prior on people in the human stage: sum (s - 1)^2."""
+
+    enabled: bool = False
+    weight: float = 10.0
+
+
+@dataclass
+class Extras:
+    """What ours adds to the paper; each is switched here and ablated by its own file."""
+
+    depth_search: DepthSearchExtra = field(default_factory=DepthSearchExtra)
+    pair_depth: PairDepthExtra = field(default_factory=PairDepthExtra)
+    collision_ramp: CollisionRampExtra = field(default_factory=CollisionRampExtra)
+    reprojection: ReprojectionExtra = field(default_factory=ReprojectionExtra)
+    human_scale_prior: HumanScalePriorExtra = field(default_factory=HumanScalePriorExtra)
+
+
+@dataclass
+class PhosaClassWeights:
+    """One row of PHOSA's per-class loss weights."""
+
+    inter: float = MISSING
+    depth: float = MISSING
+    inter_part: float = MISSING
+    sil: float = MISSING
+    collision: float = MISSING  # listed by the release, never computed
+    scale: float = MISSING
+    scale_person: float = MISSING
+
+
+@dataclass
+class PhosaObjects:
+    """PHOSA's object pose search: random rotations, each refined on its mask."""
+
+    hypotheses: int = 2000  # rotations drawn uniformly on SO(3)
+    batch: int = 500  # hypotheses rendered together
+    iterations: int = 50  # Adam steps per hypothesis
+    lr: float = 1e-3
+    edge_weight: float = 0.5  # chamfer on mask edges
+    offscreen_weight: float = 1000.0
+    edge_kernel: int = 7  # edge band max-pool at the reference crop
+    edge_power: float = 0.5  # EDT ** power
+    reference_resolution: int = 256  # the crop the sums are counted at
+    resolution: int = 32  # the crop rendered; sums rescaled to the reference
+
+
+@dataclass
+class PhosaStage:
+    """PHOSA as released: its object search and joint stage replace ours' (enabled)."""
+
+    enabled: bool = False
+    iterations: int = 400
+    lr: float = 1e-3
+    silhouette_resolution: int = 64  # joint silhouettes (a ratio to the kept pixels)
+    max_gap: float = 2.0  # depth difference clamp
+    weights: dict[str, PhosaClassWeights] = field(default_factory=dict)  # per class + default
+    z_threshold: dict[str, float] = field(default_factory=dict)  # interaction z gap per class
+    objects: PhosaObjects = field(default_factory=PhosaObjects)
 
 
 @dataclass
@@ -128,15 +219,24 @@ class MethodConfig:
     humans: HumansStage = field(default_factory=HumansStage)
     objects: ObjectsStage = field(default_factory=ObjectsStage)
     joint: JointStage = field(default_factory=JointStage)
+    extras: Extras = field(default_factory=Extras)
+    phosa: PhosaStage = field(default_factory=PhosaStage)
 
 
 @dataclass
 class AblationConfig:
     name: str = "full"
+    group: str = "none"  # report block: none (full) | paper (its components) | extra (ours')
     collision: bool = True  # human-human and human-object collision terms
     depth: bool = True  # depth-ordering terms
     interaction: bool = True  # interaction terms (coarse and fine)
-    occ_sil: bool = True  # occlusion-aware silhouette (inpainting, edge term, eta)
+    occ_sil: bool = True  # occlusion-aware silhouette (eq. 12: inpainting, edge term, eta)
+    inpaint: bool = True  # fit on inpainted occluder subsets (eta and edge term kept)
+    depth_search: bool = True  # the extras: each flag switches one off
+    pair_depth: bool = True
+    collision_ramp: bool = True
+    reprojection: bool = True
+    human_scale_prior: bool = True
 
 
 @dataclass
@@ -255,16 +355,64 @@ def validate(cfg: DictConfig) -> None:
     for stage in ("humans", "joint"):
         for term, weight in cfg.method[stage].weights.items():
             _check_range(f"method.{stage}.weights.{term}", weight, 0.0)
-    _check_choice("method.joint.depth_normalisation", cfg.method.joint.depth_normalisation,
-                  DEPTH_NORMALISATIONS)
     _check_range("method.joint.lr_rotation", cfg.method.joint.lr_rotation, 0.0)
-    _check_range("method.joint.collision_ramp", cfg.method.joint.collision_ramp, 1.0)
-    _check_range("method.joint.depth_search", cfg.method.joint.depth_search, 0, 64)
-    _check_range("method.joint.depth_search_range", cfg.method.joint.depth_search_range, 0.0,
-                 1.0)
+    _check_extras(cfg.method.extras)
+    _check_ablation(cfg.ablation)
+    if cfg.method.phosa.enabled:
+        _check_phosa(cfg.method.phosa)
     _check_range("method.objects.hypotheses", cfg.method.objects.hypotheses, 1)
     _check_range("method.objects.exemplars", cfg.method.objects.exemplars, 1)
     _check_range("method.objects.edge_weight", cfg.method.objects.edge_weight, 0.0)
+
+
+def _check_extras(extras) -> None:
+    _check_range("method.extras.collision_ramp.factor", extras.collision_ramp.factor, 1.0)
+    _check_range("method.extras.depth_search.candidates", extras.depth_search.candidates, 2, 64)
+    _check_range("method.extras.depth_search.range", extras.depth_search.range, 0.0, 1.0)
+    for key in ("humans_depth", "h_depth", "ho_depth"):
+        _check_range(f"method.extras.pair_depth.{key}", extras.pair_depth[key], 0.0)
+    for key in ("humans", "joint"):
+        _check_range(f"method.extras.reprojection.{key}", extras.reprojection[key], 0.0)
+    _check_range("method.extras.human_scale_prior.weight", extras.human_scale_prior.weight, 0.0)
+
+
+def _check_ablation(ab) -> None:
+    _check_choice("ablation.group", ab.group, ABLATION_GROUPS)
+    expected = ("paper" if ab.name in PAPER_ABLATIONS else
+                "extra" if ab.name in EXTRA_ABLATIONS else "none")
+    if ab.group != expected:
+        raise input_error("config", "ablation.group", ab.group,
+                          f"'{expected}' for ablation '{ab.name}'")
+
+
+def _check_phosa(ph) -> None:
+    if "default" not in ph.weights:
+        raise input_error("config", "method.phosa.weights", sorted(ph.weights),
+                          "a 'default' row beside the class rows")
+    for cls, row in ph.weights.items():
+        for term, weight in row.items():
+            _check_range(f"method.phosa.weights.{cls}.{term}", weight, 0.0)
+    for cls, z in ph.z_threshold.items():
+        _check_range(f"method.phosa.z_threshold.{cls}", z, 0.0)
+    _check_range("method.phosa.iterations", ph.iterations, 0)
+    _check_range("method.phosa.lr", ph.lr, 0.0)
+    _check_range("method.phosa.silhouette_resolution", ph.silhouette_resolution, 16)
+    _check_range("method.phosa.max_gap", ph.max_gap, 1e-6)
+    ob = ph.objects
+    for key in ("hypotheses", "batch", "iterations"):
+        _check_range(f"method.phosa.objects.{key}", ob[key], 1)
+    _check_range("method.phosa.objects.resolution", ob.resolution, 16)
+    _check_range("method.phosa.objects.reference_resolution", ob.reference_resolution, 16)
+    if ob.edge_kernel < 3 or ob.edge_kernel % 2 == 0:
+        raise input_error("config", "method.phosa.objects.edge_kernel", ob.edge_kernel,
+                          "an odd number >= 3")
+
+
+def extra_enabled(cfg: DictConfig, name: str) -> bool:
+    """Whether ours' extra ``name`` runs: the method switches it on and the ablation keeps it."""
+    if name not in EXTRAS:
+        raise input_error("config", "extra", name, "one of " + ", ".join(EXTRAS))
+    return bool(cfg.method.extras[name].enabled) and bool(cfg.ablation[name])
 
 
 # Which ablation flag switches each weight off; weights not listed are never ablated.
@@ -300,13 +448,14 @@ class ObjectFitOptions:
 
 
 def object_fit_options(cfg: DictConfig) -> ObjectFitOptions:
-    """``no_occ_sil`` fits on the occluded mask with a plain masked L2: no inpainting, no
-    edge term, no eta."""
+    """``no_occ_sil`` drops eq. 12: objects are fitted on the occluded mask with a plain masked
+    L2 (no inpainting, no edge term, no eta). ``no_inpaint`` only stops the inpainting: the
+    fit uses the occluded mask with eta and the edge term."""
     objects = cfg.method.objects
     if not cfg.ablation.occ_sil:
         return ObjectFitOptions(inpainting=False, eta=False, edge_weight=0.0)
-    return ObjectFitOptions(inpainting=bool(objects.inpainting), eta=bool(objects.eta),
-                            edge_weight=float(objects.edge_weight))
+    return ObjectFitOptions(inpainting=bool(objects.inpainting) and bool(cfg.ablation.inpaint),
+                            eta=bool(objects.eta), edge_weight=float(objects.edge_weight))
 
 
 def to_yaml(cfg: DictConfig) -> str:

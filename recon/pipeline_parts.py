@@ -13,8 +13,8 @@ from recon.cache import DiskCache, content_key
 from recon.errors import ReconError
 from recon.losses import SDFGrid, sdf_grid
 from recon.optimize.common import StageRecord
-from recon.optimize.humans import DEFAULT_HUMAN_WEIGHTS, HumanStageSettings
-from recon.optimize.joint import DEFAULT_JOINT_WEIGHTS, JointStageSettings
+from recon.optimize.humans import HumanStageSettings
+from recon.optimize.joint import JointStageSettings
 from recon.optimize.objects import (
     Candidate,
     FitResult,
@@ -22,6 +22,8 @@ from recon.optimize.objects import (
     best_fit,
     object_fit,
 )
+from recon.optimize.phosa import PhosaJointSettings
+from recon.optimize.phosa_objects import PhosaObjectSettings, phosa_fit
 from recon.optimize.state import ObjectFit, Person
 from recon.scene import Instance, Scene, mask_bbox
 
@@ -35,54 +37,90 @@ _HUMAN_KEYS = {"collision": "h_collision", "depth": "h_depth", "interaction": "h
 class StageSettings:
     humans_enabled: bool
     humans: HumanStageSettings
-    objects: ObjectStageSettings
+    objects: ObjectStageSettings | PhosaObjectSettings
     inpainting: bool
     joint_enabled: bool
-    joint: JointStageSettings
+    joint: JointStageSettings | PhosaJointSettings
     occlusion: dict
 
 
 def stage_settings(cfg) -> StageSettings:
-    """Read the method, ablation, occlusion and render groups into frozen stage settings."""
-    from recon.config import ablated_weights, object_fit_options
+    """Read the method, ablation, occlusion and render groups into frozen stage settings: the
+    paper's stages, ours' extras where the method switches them on and the ablation keeps
+    them, or PHOSA's stages (``method.phosa.enabled``)."""
+    from recon.config import EXTRAS, ablated_weights, extra_enabled, object_fit_options
 
-    m, ab = cfg.method, cfg.ablation
-    log_every = int(cfg.tracker.get("log_every", 10)) if "tracker" in cfg else 10
-    hw = dict(DEFAULT_HUMAN_WEIGHTS)
-    for key, value in ablated_weights(m.humans.weights, ab).items():
-        hw[_HUMAN_KEYS.get(key, key)] = value
-    humans = HumanStageSettings(iterations=int(m.humans.iterations), lr=float(m.humans.lr),
-                                optimise=tuple(m.humans.optimise), weights=hw,
-                                log_every=log_every)
+    m, ab, ex = cfg.method, cfg.ablation, cfg.method.extras
+    on = {name: extra_enabled(cfg, name) for name in EXTRAS}
+    log_every = int(cfg.tracker.log_every)
+    hw = {_HUMAN_KEYS[k]: v for k, v in ablated_weights(m.humans.weights, ab).items()}
+    jw = ablated_weights(m.joint.weights, ab)
+    if on["pair_depth"]:
+        hw["h_depth"] = float(ex.pair_depth.humans_depth) if hw["h_depth"] else 0.0
+        for key in ("h_depth", "ho_depth"):
+            jw[key] = float(ex.pair_depth[key]) if jw[key] else 0.0
+    hw["reprojection"] = float(ex.reprojection.humans) if on["reprojection"] else 0.0
+    jw["reprojection"] = float(ex.reprojection.joint) if on["reprojection"] else 0.0
+    hw["scale_prior"] = float(ex.human_scale_prior.weight) if on["human_scale_prior"] else 0.0
+    humans = HumanStageSettings(
+        iterations=int(m.humans.iterations), lr=float(m.humans.lr),
+        optimise=tuple(m.humans.optimise), weights=hw,
+        depth_normalisation="image" if on["pair_depth"] else "phosa",
+        resolution=int(cfg.render.resolution), log_every=log_every)
     fit = object_fit_options(cfg)
-    objects = ObjectStageSettings(
-        hypotheses=int(m.objects.hypotheses), iterations=int(m.objects.iterations),
-        lr_rotation=float(m.objects.lr), exemplars=int(m.objects.exemplars),
-        resolution=int(m.objects.resolution), edge_weight=fit.edge_weight, use_eta=fit.eta,
-        crop_expansion=float(cfg.render.crop_expansion), seed=int(cfg.optim.seed))
-    jw = dict(DEFAULT_JOINT_WEIGHTS)
-    raw = dict(m.joint.weights)
-    occ_sil = float(raw.get("occ_sil", jw["occ_sil"]))
-    jw.update(ablated_weights(raw, ab))
-    jw["occ_sil"] = occ_sil  # no_occ_sil keeps a plain masked L2 (no eta), not no silhouette
-    joint = JointStageSettings(iterations=int(m.joint.iterations), lr_human=float(m.joint.lr),
-                               lr_rotation=float(m.joint.get("lr_rotation", 0.01)),
-                               optimise_humans=tuple(m.joint.optimise_humans), weights=jw,
-                               use_eta=fit.eta, resolution=int(cfg.render.resolution),
-                               crop_expansion=float(cfg.render.crop_expansion),
-                               grip_exclusion=bool(m.joint.get("grip_exclusion", False)),
-                               depth_normalisation=str(m.joint.get("depth_normalisation",
-                                                                   "image")),
-                               collision_ramp=float(m.joint.get("collision_ramp", 1.0)),
-                               depth_search=int(m.joint.get("depth_search", 0)),
-                               depth_search_range=float(m.joint.get("depth_search_range", 0.4)),
-                               depth_search_people=bool(m.joint.get("depth_search_people",
-                                                                    True)),
-                               log_every=log_every)
-    occlusion = {k: cfg.occlusion[k] for k in
-                 ("iou_threshold", "max_occluders", "inpainter", "dilate", "radius")}
+    if m.phosa.enabled:
+        objects, joint = phosa_settings(cfg, fit.edge_weight > 0, log_every)
+        occlusion = {}
+    else:
+        objects = ObjectStageSettings(
+            hypotheses=int(m.objects.hypotheses), iterations=int(m.objects.iterations),
+            lr_rotation=float(m.objects.lr), exemplars=int(m.objects.exemplars),
+            resolution=int(m.objects.resolution), edge_weight=fit.edge_weight,
+            use_eta=fit.eta, crop_expansion=float(cfg.render.crop_expansion),
+            seed=int(cfg.optim.seed))
+        search = on["depth_search"]
+        joint = JointStageSettings(
+            iterations=int(m.joint.iterations), lr_human=float(m.joint.lr),
+            lr_rotation=float(m.joint.lr_rotation),
+            optimise_humans=tuple(m.joint.optimise_humans), weights=jw, use_eta=fit.eta,
+            resolution=int(cfg.render.resolution),
+            crop_expansion=float(cfg.render.crop_expansion),
+            grip_exclusion=bool(m.joint.grip_exclusion),
+            depth_normalisation="pair" if on["pair_depth"] else "phosa",
+            collision_ramp=float(ex.collision_ramp.factor) if on["collision_ramp"] else 1.0,
+            depth_search=int(ex.depth_search.candidates) if search else 0,
+            depth_search_range=float(ex.depth_search.range),
+            depth_search_people=bool(ex.depth_search.people), log_every=log_every)
+        occlusion = {k: cfg.occlusion[k] for k in
+                     ("iou_threshold", "max_occluders", "inpainter", "dilate", "radius")}
     return StageSettings(bool(m.humans.enabled), humans, objects, fit.inpainting,
                          bool(m.joint.enabled), joint, occlusion)
+
+
+def phosa_settings(cfg, edges: bool, log_every: int
+                   ) -> tuple[PhosaObjectSettings, PhosaJointSettings]:
+    """PHOSA's object search and joint stage from ``method.phosa``, the ablation's flags
+    multiplied into every class row (interaction: inter and inter_part; depth: depth)."""
+    ph, ab = cfg.method.phosa, cfg.ablation
+    flags = {"inter": ab.interaction, "inter_part": ab.interaction, "depth": ab.depth,
+             "collision": ab.collision}
+    rows = {cls: {term: float(w) * bool(flags.get(term, True)) for term, w in row.items()}
+            for cls, row in ph.weights.items()}
+    ob = ph.objects
+    objects = PhosaObjectSettings(
+        hypotheses=int(ob.hypotheses), batch=int(ob.batch), iterations=int(ob.iterations),
+        lr=float(ob.lr), edge_weight=float(ob.edge_weight) if edges else 0.0,
+        offscreen_weight=float(ob.offscreen_weight), edge_kernel=int(ob.edge_kernel),
+        edge_power=float(ob.edge_power), reference_resolution=int(ob.reference_resolution),
+        resolution=int(ob.resolution), crop_expansion=float(cfg.render.crop_expansion),
+        seed=int(cfg.optim.seed))
+    joint = PhosaJointSettings(
+        iterations=int(ph.iterations), lr=float(ph.lr), weights=rows,
+        z_threshold={k: float(v) for k, v in ph.z_threshold.items()},
+        resolution=int(cfg.render.resolution),
+        silhouette_resolution=int(ph.silhouette_resolution), max_gap=float(ph.max_gap),
+        crop_expansion=float(cfg.render.crop_expansion), log_every=log_every)
+    return objects, joint
 
 
 def detect(inp, cfg) -> list:
@@ -235,6 +273,37 @@ def _cached_best_fit(det, exemplars, candidates: list[Candidate], camera, scale_
                      float(data["loss"]))
 
 
+def _cached_phosa_fit(detections, k, exemplar, camera, scale_mean: float,
+                      settings: PhosaObjectSettings, record: StageRecord,
+                      cache: DiskCache | None, device) -> FitResult:
+    """PHOSA's pose search for detection ``k`` (its target ignores every other detection's
+    pixels), shared through the disk cache."""
+    own = detections[k].mask
+    others = np.zeros_like(own)
+    for j, d in enumerate(detections):
+        if j != k:
+            others |= d.mask
+
+    def compute() -> dict[str, np.ndarray]:
+        r = phosa_fit(exemplar, own, others, camera, scale_mean, settings, record, device)
+        return {"rotation": r.rotation.cpu().numpy(), "uvl": r.uvl.cpu().numpy(),
+                "log_s": np.array(r.log_s), "loss": np.array(r.loss)}
+
+    if cache is None:
+        data = compute()
+    else:
+        from recon.stage_cache import method_code_version
+
+        key = content_key(method_code_version(), own, others, camera.K,
+                          [camera.width, camera.height], repr(settings), exemplar.name,
+                          scale_mean)
+        data = cache.get_or_compute("phosa_object_fit", key, compute)
+    return FitResult(exemplar.name, Candidate((), own, None),
+                     torch.as_tensor(data["rotation"], device=device),
+                     torch.as_tensor(data["uvl"], device=device), float(data["log_s"]),
+                     float(data["loss"]))
+
+
 def fit_objects(inp, detections, library, settings: StageSettings, cache, device, tracker
                 ) -> tuple[list[ObjectFit], StageRecord]:
     """Stage 2 for every object detection whose category has exemplars."""
@@ -247,13 +316,20 @@ def fit_objects(inp, detections, library, settings: StageSettings, cache, device
             log.warning("%s: no exemplars for category '%s'; object skipped", inp.name,
                         det.category)
             continue
-        candidates = _candidates(inp, detections, k, settings, cache, tracker)
-        if not candidates:
-            raise ReconError(f"{inp.name}: object {k} ({det.category}) has no usable target mask")
         prior = library.scale_prior(det.category)
-        exemplars = library.exemplars(det.category)[: settings.objects.exemplars]
-        result = _cached_best_fit(det, exemplars, candidates, inp.camera, float(prior.mean),
-                                  settings.objects, record, cache, device)
+        if isinstance(settings.objects, PhosaObjectSettings):
+            result = _cached_phosa_fit(detections, k, library.exemplars(det.category)[0],
+                                       inp.camera, float(prior.mean), settings.objects, record,
+                                       cache, device)
+        else:
+            candidates = _candidates(inp, detections, k, settings, cache, tracker)
+            if not candidates:
+                raise ReconError(f"{inp.name}: object {k} ({det.category}) has no usable "
+                                 "target mask")
+            exemplars = library.exemplars(det.category)[: settings.objects.exemplars]
+            result = _cached_best_fit(det, exemplars, candidates, inp.camera,
+                                      float(prior.mean), settings.objects, record, cache,
+                                      device)
         fit = object_fit(f"obj{k}", det.category, library.get(result.exemplar), result,
                          det.mask, inp.camera, float(prior.mean), float(prior.std), device)
         fits.append(fit)

@@ -1,2 +1,3 @@
 name: no_collision
+group: paper
 collision: false

@@ -1,2 +1,3 @@
 name: no_depth
+group: paper
 depth: false

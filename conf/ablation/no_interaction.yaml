@@ -1,2 +1,3 @@
 name: no_interaction
+group: paper
 interaction: false

@@ -1,5 +1,5 @@
 # @package _global_
-# recon-run -m +experiment=table1 : the three methods on the same scenes (3 jobs).
+# recon-run -m +experiment=table1 : the four methods on the same scenes (4 jobs).
 defaults:
   - override /ablation: full
 
@@ -8,4 +8,4 @@ name: table1
 hydra:
   sweeper:
     params:
-      method: ours,phosa,independent
+      method: independent,phosa,paper,ours

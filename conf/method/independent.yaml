@@ -1,6 +1,7 @@
-# Independent composition: each person and object on its own, no coherence stages.
+# Independent composition: each person and object on its own, no coherence stages (the
+# paper's object fit, people as the regressor placed them).
 defaults:
-  - ours
+  - paper
   - _self_
 
 name: independent

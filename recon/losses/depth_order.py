@@ -21,6 +21,9 @@ as hard as one that overlaps on thousands, as it weighs in the image's E-depth, 
 wrong pixels of a large, mostly right overlap stay a small share; the value no longer depends
 on the resolution either.
 Pixels where the observed instance does not render are the silhouette loss's business.
+
+``pairwise_ordinal_depth`` is PHOSA's form of the same idea, over every ordered pair rather
+than the rendered front instance, summed over pixels and divided by the overlapping pairs.
 """
 
 from __future__ import annotations
@@ -120,3 +123,56 @@ def _check(depth: Tensor, coverage: Tensor, observed: Tensor, pair_mask: Tensor 
         raise input_error(None, "max_gap", max_gap, "a positive number or None")
     if reduction not in ("image", "sum", "pair"):
         raise input_error(None, "reduction", reduction, "'image', 'sum' or 'pair'")
+
+
+PHOSA_IMAGE_SIZE = 640  # PHOSA's image long side: its pixel sums are counted at this size
+
+
+def pairwise_ordinal_depth(depth: Tensor, coverage: Tensor, masks: Tensor,
+                           pair_mask: Tensor | None = None, pair_weight: Tensor | None = None,
+                           max_gap: float = 2.0, pixel_area: float = 1.0) -> Tensor:
+    """PHOSA's ordinal depth loss over every ordered pair of instances; returns ().
+
+    For each ordered pair (i, j), the pixels where i's mask is set and j's is not, both render
+    (S_i, S_j) and j renders in front of i (D_j < D_i) cost softplus(clamp(D_i - D_j, 0,
+    max_gap)); the loss is the sum over pairs (times ``pair_weight[i, j]``) of these pixel sums
+    (times ``pixel_area``: a render smaller than PHOSA's counts (640 / r)^2 per pixel), divided
+    by the number of ordered pairs whose silhouettes overlap, self-pairs (i, i) included as the
+    release counts them.
+
+    depth: (N, H, W); coverage: (N, H, W) bool (S); masks: (N, H, W) bool (the observed
+    visible masks); pair_mask: optional (N, N) bool, the pairs (i, j) that may be penalised —
+    self-pairs then count only for instances in an allowed pair; pair_weight: optional (N, N).
+    """
+    check_shape("depth", depth, (None, None, None))
+    n, h, w = depth.shape
+    check_shape("coverage", coverage, (n, h, w), floating=False)
+    check_shape("masks", masks, (n, h, w), floating=False)
+    if coverage.dtype != torch.bool or masks.dtype != torch.bool:
+        raise input_error(None, "coverage/masks", (coverage.dtype, masks.dtype), "bool tensors")
+    if not max_gap > 0:
+        raise input_error(None, "max_gap", max_gap, "a positive number")
+    allowed = torch.ones(n, n, dtype=torch.bool, device=depth.device)
+    if pair_mask is not None:
+        check_shape("pair_mask", pair_mask, (n, n), floating=False)
+        allowed = pair_mask.to(torch.bool) & ~torch.eye(n, dtype=torch.bool, device=depth.device)
+    if n == 0 or h * w == 0:
+        return empty_zero(depth)
+    with torch.no_grad():
+        flat = coverage.reshape(n, -1).to(depth.dtype)
+        overlap = (flat @ flat.T) > 0  # (N, N) silhouettes share a pixel
+        involved = allowed.any(0) | allowed.any(1) if pair_mask is not None else \
+            torch.ones(n, dtype=torch.bool, device=depth.device)
+        counted = overlap & (allowed | torch.diag(involved))
+        num_pairs = int(counted.sum())
+        # [i, j]: i observed, j not, both render, j in front of i
+        wrong = (masks[:, None] & ~masks[None] & coverage[:, None] & coverage[None]
+                 & (depth[None] < depth[:, None]) & allowed[:, :, None, None])
+    if num_pairs == 0 or not bool(wrong.any()):
+        return empty_zero(depth)
+    gap = (depth[:, None] - depth[None]).clamp(0.0, max_gap)  # (N, N, H, W)
+    cost = torch.where(wrong, F.softplus(gap), torch.zeros_like(gap)).sum((2, 3)) * pixel_area
+    if pair_weight is not None:
+        check_shape("pair_weight", pair_weight, (n, n))
+        cost = cost * pair_weight.to(depth.dtype)
+    return cost.sum() / num_pairs

@@ -7,12 +7,13 @@ residual, translation and scale (see ``recon.optimize.state.Person``) — with A
             + w_r L_reprojection + w_s L_scale
 
 where the reprojection term keeps each person's centroid where the image put it (a person
-may slide along its viewing ray freely) and the scale prior keeps s near 1.
+may slide along its viewing ray freely) and the scale prior keeps s near 1: both are ours'
+extras (weight 0 in the paper's method, then not computed).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import torch
 
@@ -37,18 +38,22 @@ from recon.optimize.terms import (
 )
 from recon.scene import Camera
 
-DEFAULT_HUMAN_WEIGHTS = {"h_collision": 10.0, "h_depth": 300.0, "h_interaction": 0.01,
-                         "reprojection": 50.0, "scale_prior": 10.0}  # as conf/method/ours.yaml
-
 
 @dataclass(frozen=True)
 class HumanStageSettings:
-    iterations: int = 60
-    lr: float = 0.01
-    optimise: tuple[str, ...] = ("rotation", "translation", "scale")
-    weights: dict[str, float] = field(default_factory=lambda: dict(DEFAULT_HUMAN_WEIGHTS))
-    resolution: int = 160  # long side of the depth-order render
-    log_every: int = 10
+    """The stage as ``recon.pipeline_parts.stage_settings`` reads it from the config.
+
+    weights: h_collision, h_depth, h_interaction, reprojection, scale_prior (0: not computed);
+    depth_normalisation: "phosa" (the paper, PHOSA's pixel sums) or "image" (ours).
+    """
+
+    iterations: int
+    lr: float
+    optimise: tuple[str, ...]
+    weights: dict[str, float]
+    depth_normalisation: str
+    resolution: int  # long side of the depth-order render
+    log_every: int
 
 
 def person_view(people: list[Person], grids) -> SceneView:
@@ -94,12 +99,15 @@ def optimise_humans(people: list[Person], grids, camera: Camera, settings: Human
             view = person_view(people, grids)
             terms = {}
             terms.update(collision_terms(view, w.get("h_collision", 0) > 0, False))
-            terms.update(depth_terms(view, observed, cam, w.get("h_depth", 0) > 0, False))
+            terms.update(depth_terms(view, observed, cam, w.get("h_depth", 0) > 0, False,
+                                     reduction=settings.depth_normalisation))
             terms.update(interaction_terms(view, [], w.get("h_interaction", 0) > 0,
                                            False, False))
-            terms["reprojection"] = reprojection_term(stack_centroids(view.collision_vertices),
-                                                      reference, camera)
-            terms["scale_prior"] = scale_prior(torch.stack([p.log_s for p in people]).exp())
+            if w.get("reprojection", 0) > 0:
+                terms["reprojection"] = reprojection_term(
+                    stack_centroids(view.collision_vertices), reference, camera)
+            if w.get("scale_prior", 0) > 0:
+                terms["scale_prior"] = scale_prior(torch.stack([p.log_s for p in people]).exp())
             total = weighted_total(terms, w, "humans")
             total.backward()
             optimiser.step()

@@ -5,10 +5,12 @@
             + w occ_sil (eq. 12 without the edge term) + w scale_prior
     L_HHI = w h_collision + w h_depth + w h_interaction
 
-plus the people's reprojection anchor (see the human stage). The objects' silhouettes are
-rendered in their own crops against the target each object was fitted to.
+The objects' silhouettes are rendered in their own crops against the target each object was
+fitted to. The depth-order terms are PHOSA's pixel sums over pairs in the paper's method.
 
-Three choices make the depth order reachable (each a setting, see JointStageSettings):
+Ours adds four extras (each a setting, see JointStageSettings, switched by the method's
+``extras`` and ablated one by one): the people's reprojection anchor (see the human stage),
+and three choices that make the depth order reachable:
 - before any gradient step, a *depth search* slides each instance along its viewing rays
   (which leaves its projection unchanged) when that at least halves the depth-order terms and
   lowers the joint loss: gradient steps cannot carry one instance through another, since the
@@ -24,7 +26,7 @@ alone slides it along its ray, as the people's scale about the camera centre doe
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import torch
 
@@ -40,6 +42,7 @@ from recon.optimize.common import (
     square_crop,
     weighted_total,
 )
+from recon.optimize.phosa import PhosaJointSettings, optimise_phosa
 from recon.optimize.state import ObjectFit, Person
 from recon.optimize.terms import (
     HAND_PARTS,
@@ -55,38 +58,39 @@ from recon.optimize.terms import (
 from recon.render import RenderSettings, render_meshes
 from recon.scene import Camera, mask_bbox
 
-DEFAULT_JOINT_WEIGHTS = {  # as conf/method/ours.yaml
-    "h_collision": 10.0, "h_depth": 10.0, "h_interaction": 0.01,
-    "ho_collision": 10.0, "ho_depth": 10.0, "ho_interaction": 0.05, "ho_interaction_fine": 0.2,
-    "occ_sil": 10.0, "scale_prior": 0.1, "reprojection": 50.0,
-}
-
 
 @dataclass(frozen=True)
 class JointStageSettings:
-    iterations: int = 150
-    lr_human: float = 0.01
-    lr_pixels: float = 0.5
-    lr_depth: float = 0.01
-    lr_rotation: float = 0.003
-    optimise_humans: tuple[str, ...] = ("translation", "scale")
-    weights: dict[str, float] = field(default_factory=lambda: dict(DEFAULT_JOINT_WEIGHTS))
-    resolution: int = 160
-    silhouette_resolution: int = 96
-    use_eta: bool = True
-    crop_expansion: float = 0.3
-    grip_exclusion: bool = False
-    depth_normalisation: str = "pair"  # or "image": see recon.losses.depth_order
+    """The stage as ``recon.pipeline_parts.stage_settings`` reads it from the config.
+
+    weights: the terms of L_joint plus ``reprojection`` (0: not computed); the extras are off
+    at depth_normalisation "phosa" (the paper: PHOSA's pixel sums; ours: "pair"),
+    collision_ramp 1 and depth_search 0.
+    """
+
+    iterations: int
+    lr_human: float
+    lr_rotation: float
+    optimise_humans: tuple[str, ...]
+    weights: dict[str, float]
+    resolution: int
+    use_eta: bool
+    crop_expansion: float
+    grip_exclusion: bool
+    depth_normalisation: str  # "phosa", "pair" or "image": see recon.optimize.terms.depth_terms
     # continuation: the collision weights grow geometrically from w (first iteration) to
     # w * collision_ramp (last), so instances may first pass each other to reach the observed
     # depth order, then are pushed apart
-    collision_ramp: float = 20.0
+    collision_ramp: float
     # before the gradient steps, try this many depths per instance along its viewing rays
     # within exp(+-depth_search_range) of where it is (0 or 1: off); see _search_depths
-    depth_search: int = 9
-    depth_search_range: float = 0.4
-    depth_search_people: bool = True  # people take part in the search (else objects only)
-    log_every: int = 10
+    depth_search: int
+    depth_search_range: float
+    depth_search_people: bool  # people take part in the search (else objects only)
+    log_every: int
+    lr_pixels: float = 0.5  # objects' image position (pixels per step)
+    lr_depth: float = 0.01  # objects' log depth and log relative size
+    silhouette_resolution: int = 96
 
 
 class _SilTargets:
@@ -263,9 +267,12 @@ def _meshes(people: list[Person], objects: list[ObjectFit]) -> dict:
 
 
 def optimise_joint(people: list[Person], objects: list[ObjectFit], person_grids, object_grids,
-                   camera: Camera, settings: JointStageSettings,
+                   camera: Camera, settings: JointStageSettings | PhosaJointSettings,
                    callback: IterationCallback | None = None) -> StageRecord:
-    """Run stage 3 in place on ``people`` and ``objects``; returns the loss history."""
+    """Run stage 3 in place on ``people`` and ``objects``; returns the loss history. PHOSA's
+    settings run PHOSA's joint stage instead (``recon.optimize.phosa``)."""
+    if isinstance(settings, PhosaJointSettings):
+        return optimise_phosa(people, objects, camera, settings, callback)
     record = StageRecord("joint")
     if settings.iterations == 0 or not (people or objects):
         return record
@@ -302,7 +309,7 @@ def optimise_joint(people: list[Person], objects: list[ObjectFit], person_grids,
             terms["occ_sil"] = sil.loss(objects, obj_worlds)
         scales = [p.log_s.exp() for p in people] + [o.pose.log_s.exp() for o in objects]
         terms["scale_prior"] = scale_prior(torch.stack(scales), means, stds)
-        if people:
+        if people and w.get("reprojection", 0) > 0:
             terms["reprojection"] = reprojection_term(
                 stack_centroids(view.collision_vertices[:n_h]), reference, camera)
         return terms

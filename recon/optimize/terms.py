@@ -16,6 +16,7 @@ from torch import Tensor
 
 from recon.categories import CATEGORIES
 from recon.losses import (
+    PHOSA_IMAGE_SIZE,
     BoxOverlap3D,
     PartPair,
     PlacedGrid,
@@ -25,6 +26,7 @@ from recon.losses import (
     fine_interaction,
     kind_pair_mask,
     pair_collision,
+    pairwise_ordinal_depth,
     scene_collision,
 )
 from recon.render import RenderSettings, render_meshes
@@ -87,22 +89,31 @@ def depth_terms(view: SceneView, observed: Tensor, camera: Camera, want_h: bool,
                 want_ho: bool, max_gap: float | None = 2.0, reduction: str = "image"
                 ) -> dict[str, Tensor]:
     """Render every instance's full mesh once; observed: (H, W) instance map at ``camera``;
-    ``reduction``: "image" or "pair" (see ``recon.losses.depth_order_loss``)."""
+    ``reduction``: "image" or "pair" (``recon.losses.depth_order_loss``), or "phosa" (PHOSA's
+    pairwise form, pixel sums counted at its 640 px image: ``pairwise_ordinal_depth``)."""
     if not (want_h or want_ho) or len(view.kinds) < 2:
         return {}
     out_r = render_meshes(view.render_vertices, view.render_faces, camera,
                           settings=RenderSettings(), with_depth=True)
     out: dict[str, Tensor] = {}
     device = observed.device
+    masks = area = None
+    if reduction == "phosa":
+        masks = observed[None] == torch.arange(len(view.kinds), device=device)[:, None, None]
+        area = (PHOSA_IMAGE_SIZE / max(camera.width, camera.height)) ** 2
+
+    def term(mask: Tensor) -> Tensor:
+        if reduction == "phosa":
+            return pairwise_ordinal_depth(out_r.depth, out_r.coverage, masks, mask,
+                                          max_gap=max_gap, pixel_area=area)
+        return depth_order_loss(out_r.depth, out_r.coverage, observed, mask, max_gap,
+                                reduction)
+
     if want_h and view.kinds.count("human") > 1:
-        mask = kind_pair_mask(view.kinds, "human", "human").to(device)
-        out["h_depth"] = depth_order_loss(out_r.depth, out_r.coverage, observed, mask, max_gap,
-                                          reduction)
+        out["h_depth"] = term(kind_pair_mask(view.kinds, "human", "human").to(device))
     if want_ho and "human" in view.kinds and "object" in view.kinds:
         mask = kind_pair_mask(view.kinds, "human", "object").to(device)
-        mask = mask | mask.T
-        out["ho_depth"] = depth_order_loss(out_r.depth, out_r.coverage, observed, mask, max_gap,
-                                          reduction)
+        out["ho_depth"] = term(mask | mask.T)
     return out
 
 

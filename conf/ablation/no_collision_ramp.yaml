@@ -1,0 +1,3 @@
+name: no_collision_ramp
+group: extra
+collision_ramp: false

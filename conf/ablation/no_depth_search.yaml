@@ -1,0 +1,3 @@
+name: no_depth_search
+group: extra
+depth_search: false

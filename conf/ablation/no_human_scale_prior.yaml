@@ -1,0 +1,3 @@
+name: no_human_scale_prior
+group: extra
+human_scale_prior: false

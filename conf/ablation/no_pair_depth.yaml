@@ -1,0 +1,3 @@
+name: no_pair_depth
+group: extra
+pair_depth: false

@@ -1,0 +1,3 @@
+name: no_reprojection
+group: extra
+reprojection: false
