@@ -37,7 +37,6 @@ INPAINTERS = ("telea", "ns", "biharmonic")
 DEVICES = ("cpu", "cuda", "auto")
 TRACKERS = ("rerun", "none")
 HUMAN_DOF = ("rotation", "translation", "scale")
-DEPTH_NORMALISATIONS = ("image", "pair", "phosa")
 
 
 @dataclass

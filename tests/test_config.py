@@ -6,12 +6,15 @@ import functools
 
 import pytest
 from hydra.errors import ConfigCompositionException, MissingConfigException
-from omegaconf import OmegaConf
+from omegaconf import OmegaConf, open_dict
 
 from recon.config import (
     ABLATIONS,
     CONFIG_DIR,
+    EXTRA_ABLATIONS,
+    EXTRAS,
     METHODS,
+    PAPER_ABLATIONS,
     ablated_weights,
     object_fit_options,
     validate,
@@ -66,15 +69,117 @@ def test_every_group_option_composes_and_validates(group):
             assert cfg[group].name == option
 
 
-def test_phosa_is_a_delta_of_ours_without_human_stage_inpainting_or_collisions():
-    ours, phosa = compose_config(), compose_config(["method=phosa"])
-    assert not phosa.method.humans.enabled and not phosa.method.objects.inpainting
-    assert list(phosa.method.joint.optimise_humans) == ["scale"]
-    weights = phosa.method.joint.weights
-    assert weights.h_collision == weights.ho_collision == 0
-    assert weights.h_depth == weights.h_interaction == 0
-    assert weights.ho_interaction == ours.method.joint.weights.ho_interaction
-    assert phosa.method.joint.iterations == ours.method.joint.iterations
+def test_ours_is_the_paper_with_every_extra_switched_on():
+    from recon.pipeline_parts import stage_settings
+
+    ours, paper = compose_config(), compose_config(["method=paper"])
+    assert all(ours.method.extras[name].enabled for name in EXTRAS)
+    assert not any(paper.method.extras[name].enabled for name in EXTRAS)
+    for stage in ("humans", "objects", "joint"):  # the paper's settings are ours' base
+        assert ours.method[stage] == paper.method[stage]
+    p = stage_settings(paper)
+    assert p.joint.depth_search == 0 and p.joint.collision_ramp == 1.0
+    assert p.joint.depth_normalisation == p.humans.depth_normalisation == "phosa"
+    assert p.joint.weights["reprojection"] == p.humans.weights["reprojection"] == 0.0
+    assert p.humans.weights["scale_prior"] == 0.0
+    o = stage_settings(ours)
+    assert (o.joint.depth_search, o.joint.depth_search_range) == (9, 0.4)
+    assert o.joint.collision_ramp == 20.0
+    assert (o.joint.depth_normalisation, o.humans.depth_normalisation) == ("pair", "image")
+    assert (o.joint.weights["h_depth"], o.joint.weights["ho_depth"]) == (10.0, 10.0)
+    assert o.humans.weights["h_depth"] == 300.0
+    assert o.joint.weights["reprojection"] == o.humans.weights["reprojection"] == 50.0
+    assert o.humans.weights["scale_prior"] == 10.0
+
+
+@pytest.mark.parametrize("ablation, check", [
+    ("no_depth_search", lambda s: s.joint.depth_search == 0),
+    ("no_pair_depth", lambda s: s.joint.depth_normalisation == "phosa"
+     and s.humans.depth_normalisation == "phosa" and s.joint.weights["ho_depth"] == 1.0),
+    ("no_collision_ramp", lambda s: s.joint.collision_ramp == 1.0),
+    ("no_reprojection", lambda s: s.joint.weights["reprojection"] == 0.0
+     and s.humans.weights["reprojection"] == 0.0),
+    ("no_human_scale_prior", lambda s: s.humans.weights["scale_prior"] == 0.0),
+])
+def test_each_extra_ablation_turns_off_only_its_extra(ablation, check):
+    from dataclasses import asdict
+
+    from recon.pipeline_parts import stage_settings
+
+    full = stage_settings(compose_config())
+    ablated = stage_settings(compose_config([f"ablation={ablation}"]))
+    assert check(ablated) and not check(full)
+    changed = {stage for stage in ("humans", "joint", "objects")
+               if asdict(getattr(full, stage)) != asdict(getattr(ablated, stage))}
+    assert changed <= {"humans", "joint"}
+    cfg = compose_config([f"ablation={ablation}"])
+    assert cfg.ablation.group == "extra" and ablation in EXTRA_ABLATIONS
+
+
+def test_ablation_groups_name_the_report_blocks():
+    for name in ABLATIONS:
+        cfg = compose_config([f"ablation={name}"])
+        expected = "none" if name == "full" else (
+            "paper" if name in PAPER_ABLATIONS else "extra")
+        assert cfg.ablation.group == expected, name
+    assert len(PAPER_ABLATIONS) == 5 and len(EXTRA_ABLATIONS) == len(EXTRAS)
+    bad = compose_config(["ablation=no_depth_search", "ablation.group=paper"])
+    with pytest.raises(ReconError, match="ablation.group"):
+        validate(bad)
+
+
+def test_phosa_carries_the_released_numbers():
+    """conf/method/phosa.yaml against PHOSA's constants (phosa/constants.py, 15f864d)."""
+    cfg = compose_config(["method=phosa"])
+    ph = cfg.method.phosa
+    assert ph.enabled and not cfg.method.humans.enabled and not cfg.method.objects.inpainting
+    assert (ph.iterations, ph.lr, ph.max_gap) == (400, 1e-3, 2.0)
+    ob = ph.objects
+    assert (ob.hypotheses, ob.iterations, ob.lr) == (2000, 50, 1e-3)
+    assert (ob.edge_weight, ob.offscreen_weight, ob.edge_kernel, ob.edge_power) == \
+        (0.5, 1000.0, 7, 0.5)
+    assert ob.reference_resolution == 256 and cfg.render.crop_expansion == 0.3
+    released = {  # inter, depth, inter_part, sil, collision, scale, scale_person
+        "default": (20, 1, 50, 10, 2, 100, 100), "bat": (30, 0.01, 100, 20, 1, 1e4, 1e3),
+        "bench": (30, 0.1, 50, 50, 10, 1e3, 100), "bicycle": (20, 1, 50, 10, 2, 100, 100),
+        "laptop": (20, 0.01, 20, 10, 10, 1e3, 1e3), "motorcycle": (0, 1, 100, 20, 2, 100, 100),
+        "surfboard": (50, 10, 100, 10, 20, 1e3, 1e3),
+        "skateboard": (10, 0.01, 50, 10, 100, 1e4, 1e3),
+        "tennis_racket": (30, 0.01, 500, 10, 10, 1e4, 100)}
+    terms = ("inter", "depth", "inter_part", "sil", "collision", "scale", "scale_person")
+    assert set(ph.weights) == set(released)
+    for cls, row in released.items():
+        assert tuple(ph.weights[cls][t] for t in terms) == row, cls
+    assert dict(ph.z_threshold) == {"bat": 5, "bench": 3, "bicycle": 2, "laptop": 2.5,
+                                    "motorcycle": 5, "skateboard": 3, "surfboard": 5,
+                                    "tennis_racket": 5}
+    from recon.categories import CATEGORIES
+    from recon.losses import PHOSA_IMAGE_SIZE
+
+    assert PHOSA_IMAGE_SIZE == 640
+    expansions = {"bat": (0.5, 2.5), "bench": (0.3, 0.5), "bicycle": (0.0, 0.7),
+                  "laptop": (0.2, 0.0), "motorcycle": (0.0, 0.7), "skateboard": (0.8, 0.5),
+                  "surfboard": (0.0, 0.2), "tennis_racket": (0.4, 2.0)}
+    for cls, (coarse, parts) in expansions.items():
+        assert (CATEGORIES[cls].bbox_expansion, CATEGORIES[cls].part_bbox_expansion) == \
+            (coarse, parts)
+    assert CATEGORIES["bench"].body_parts == ("back", "buttocks")
+
+
+def test_phosa_ablation_flags_reach_its_class_rows():
+    from recon.pipeline_parts import stage_settings
+
+    s = stage_settings(compose_config(["method=phosa", "ablation=no_interaction"]))
+    assert all(r["inter"] == r["inter_part"] == 0 for r in s.joint.weights.values())
+    assert s.joint.weights["bench"]["depth"] == 0.1
+
+
+def test_phosa_config_without_a_default_row_fails_naming_the_key():
+    cfg = compose_config(["method=phosa"])
+    with open_dict(cfg):
+        del cfg.method.phosa.weights["default"]
+    with pytest.raises(ReconError, match="method.phosa.weights"):
+        validate(cfg)
 
 
 def test_independent_has_no_coherence_stages():
@@ -95,6 +200,7 @@ def test_no_collision_zeroes_both_human_and_human_object_collision_weights():
     ("no_depth", {"h_depth", "ho_depth"}),
     ("no_interaction", {"h_interaction", "ho_interaction", "ho_interaction_fine"}),
     ("no_occ_sil", set()),  # the silhouette term stays, as a plain masked L2
+    ("no_inpaint", set()),
     ("full", set()),
 ])
 def test_each_ablation_switches_off_exactly_its_family(ablation, zeroed):
@@ -108,6 +214,8 @@ def test_no_occ_sil_fits_objects_with_plain_masked_l2():
     assert full.inpainting and full.eta and full.edge_weight == 0.5
     plain = object_fit_options(compose_config(["ablation=no_occ_sil"]))
     assert (plain.inpainting, plain.eta, plain.edge_weight) == (False, False, 0.0)
+    no_inpaint = object_fit_options(compose_config(["ablation=no_inpaint"]))
+    assert (no_inpaint.inpainting, no_inpaint.eta, no_inpaint.edge_weight) == (False, True, 0.5)
 
 
 def test_ablation_grid_sweeps_every_ablation_and_three_thresholds():
@@ -118,9 +226,9 @@ def test_ablation_grid_sweeps_every_ablation_and_three_thresholds():
     assert cfg.name == "ablation_grid" and cfg.hydra.sweep.dir == "multirun/ablation_grid"
 
 
-def test_table1_sweeps_the_three_methods():
+def test_table1_sweeps_the_four_methods():
     cfg = compose_config(["+experiment=table1"], return_hydra_config=True)
-    assert cfg.hydra.sweeper.params["method"] == "ours,phosa,independent"
+    assert cfg.hydra.sweeper.params["method"] == "independent,phosa,paper,ours"
 
 
 def test_output_folders_are_per_microsecond_and_sweeps_deterministic():
@@ -156,8 +264,10 @@ def test_cache_dir_follows_the_environment(monkeypatch, tmp_path):
     ("tracker.log_every=0", "tracker.log_every"),
     ("data.limit=0", "data.limit"),
     ("body=smplx", "body.model_path"),
-    ("method.joint.depth_normalisation=pixels", "method.joint.depth_normalisation"),
-    ("method.joint.collision_ramp=0.5", "method.joint.collision_ramp"),
+    ("method.extras.collision_ramp.factor=0.5", "method.extras.collision_ramp.factor"),
+    ("method.extras.depth_search.candidates=1", "method.extras.depth_search.candidates"),
+    ("method.extras.pair_depth.ho_depth=-1", "method.extras.pair_depth.ho_depth"),
+    ("method.extras.reprojection.joint=-1", "method.extras.reprojection.joint"),
 ])
 def test_validation_names_the_bad_key(override, key):
     with pytest.raises(ReconError, match=f"'{key}'"):

@@ -3,6 +3,8 @@ people planted inside each other end apart; non-finite terms stop a stage by nam
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 import math
 
 import numpy as np
@@ -13,13 +15,22 @@ import torch
 from recon.errors import ReconError
 from recon.objects import load_library
 from recon.optimize.common import StageRecord, check_parameters, weighted_total
-from recon.optimize.humans import HumanStageSettings, optimise_humans
+from recon.optimize.humans import optimise_humans
 from recon.optimize.objects import Candidate, ObjectStageSettings, best_fit, object_fit
 from recon.optimize.state import Person
 from recon.render import render_meshes, scene_visibility
 from recon.scene import Camera, Instance, Scene
 
 CAM = Camera.default(640, 480)
+
+
+@functools.cache
+def _ours():
+    """The stage settings of the composed default method (ours)."""
+    from recon.config import compose_config
+    from recon.pipeline_parts import stage_settings
+
+    return stage_settings(compose_config(["tracker=none"]))
 
 
 def _rotation_error_deg(a: np.ndarray, b: np.ndarray) -> float:
@@ -84,7 +95,7 @@ def test_human_stage_removes_a_planted_interpenetration():
     before = metrics.score_scene(scene())
     assert before["n_colliding_H"] == 1
     record = optimise_humans(people, grids_for_people(people, None), CAM,
-                             HumanStageSettings(iterations=80, lr=0.02))
+                             dataclasses.replace(_ours().humans, iterations=80, lr=0.02))
     after = metrics.score_scene(scene())
     assert after["n_colliding_H"] == 0, after["H-pen_max_cm"]
     assert record.history["h_collision"][-1] < 0.1 * record.history["h_collision"][0]
@@ -178,7 +189,7 @@ def test_joint_stage_brings_an_object_to_its_observed_side_of_a_person(people_sl
     not interpenetrate, and the board's silhouette stays where the image has it."""
     from eval import metrics
     from recon.bodies import load_body_model
-    from recon.optimize.joint import JointStageSettings, optimise_joint
+    from recon.optimize.joint import optimise_joint
     from recon.pipeline_parts import grids_for_objects, grids_for_people
 
     model = load_body_model("anny")
@@ -194,10 +205,10 @@ def test_joint_stage_brings_an_object_to_its_observed_side_of_a_person(people_sl
 
     before = metrics.score_scene(scene())
     assert before["E_HO-depth"] > 90
-    weights = dict(JointStageSettings().weights, ho_depth=10.0, h_depth=10.0)
-    settings = JointStageSettings(weights=weights, depth_normalisation="pair",
-                                  collision_ramp=20.0, depth_search=9,
-                                  depth_search_people=people_slide)
+    weights = dict(_ours().joint.weights, ho_depth=10.0, h_depth=10.0)
+    settings = dataclasses.replace(_ours().joint, weights=weights, depth_normalisation="pair",
+                                   collision_ramp=20.0, depth_search=9,
+                                   depth_search_people=people_slide)
     record = optimise_joint([person], [board], grids_for_people([person], None),
                             grids_for_objects([board], None), CAM, settings)
     moved = record.meta["depth_search"]
@@ -217,15 +228,15 @@ def test_joint_stage_brings_an_object_to_its_observed_side_of_a_person(people_sl
 
 def test_depth_search_leaves_a_right_order_alone_and_the_collision_weights_ramp():
     from recon.bodies import load_body_model
-    from recon.optimize.joint import JointStageSettings, _ramped, optimise_joint
+    from recon.optimize.joint import _ramped, optimise_joint
     from recon.pipeline_parts import grids_for_objects, grids_for_people
 
     person, board = _surfboard_in_front(load_body_model("anny"), start_depth=3.4)
-    settings = JointStageSettings(iterations=1, depth_search=9)
+    settings = dataclasses.replace(_ours().joint, iterations=1, depth_search=9)
     record = optimise_joint([person], [board], grids_for_people([person], None),
                             grids_for_objects([board], None), CAM, settings)
     assert record.meta["depth_search"] == {"h0": 1.0, "o0": 1.0}
-    ramp = JointStageSettings(iterations=5, collision_ramp=16.0)
+    ramp = dataclasses.replace(_ours().joint, iterations=5, collision_ramp=16.0)
     w = ramp.weights
     assert _ramped(w, ramp, 0) == w
     last = _ramped(w, ramp, 4)

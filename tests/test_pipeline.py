@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from eval import metrics
 from recon.cache import DiskCache
@@ -36,8 +37,41 @@ def test_changed_settings_miss_the_cache(occluded_suite, tmp_path):
     inp = load_scene_input(occluded_suite[0])
     cache = DiskCache(tmp_path)
     reconstruct_scene(inp, compose_config(base), cache=cache)
-    other = reconstruct_scene(inp, compose_config([*base, "method.joint.weights.ho_depth=1"]),
-                              cache=cache)
+    changed = compose_config([*base, "method.extras.pair_depth.ho_depth=1"])
+    other = reconstruct_scene(inp, changed, cache=cache)
     stages = {s.name: s for s in other.stages}
     assert stages["humans"].meta.get("cached")  # the human stage does not see joint weights
     assert not stages["joint"].meta.get("cached")
+
+
+@pytest.mark.parametrize("method", ["ours", "phosa"])
+def test_the_method_never_reads_the_ground_truth(occluded_suite, tmp_path, method):
+    """One scene with and without its gt/ folder: the same result files, byte for byte, and
+    the same loss histories."""
+    import shutil
+
+    from recon.scene_io import write_scene
+
+    quick = {"ours": ["method.humans.iterations=4", "method.joint.iterations=4",
+                      "method.objects.hypotheses=4", "method.objects.iterations=3"],
+             "phosa": ["method.phosa.iterations=4", "method.phosa.objects.hypotheses=8",
+                       "method.phosa.objects.batch=4", "method.phosa.objects.iterations=3"]}
+    cfg = compose_config([f"method={method}", "tracker=none", *quick[method]])
+    blind = tmp_path / "blind" / occluded_suite[0].name
+    shutil.copytree(occluded_suite[0], blind)
+    shutil.rmtree(blind / "gt")
+    runs = {}
+    for label, folder in (("with_gt", occluded_suite[0]), ("without_gt", blind)):
+        inp = load_scene_input(folder)
+        assert (inp.gt is None) == (label == "without_gt")
+        out = reconstruct_scene(inp, cfg)
+        for which, scene in (("init", out.init), ("result", out.result)):
+            write_scene(scene, tmp_path / label / which)
+        runs[label] = {s.name: s.history for s in out.stages}
+    files = sorted(p.relative_to(tmp_path / "with_gt")
+                   for p in (tmp_path / "with_gt").rglob("*") if p.is_file())
+    assert any(f.suffix == ".ply" for f in files) and any(f.name == "scene.json" for f in files)
+    for f in files:
+        assert (tmp_path / "with_gt" / f).read_bytes() == \
+            (tmp_path / "without_gt" / f).read_bytes(), f
+    assert runs["with_gt"] == runs["without_gt"]

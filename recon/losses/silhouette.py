@@ -124,11 +124,14 @@ def offscreen_penalty(points: Tensor, K: Tensor, width: int, height: int, far: f
         raise input_error(None, "reduction", reduction, "'sum' or 'none'")
     z = points[..., 2]  # (B, V)
     front = z > near
-    uvw = points @ K.to(points.dtype).T  # (B, V, 3)
-    uv = uvw[..., :2] / torch.where(front, z, torch.ones_like(z))[..., None]
-    size = torch.tensor([width, height], dtype=points.dtype, device=points.device)
-    norm = (2 * uv + 1) / size - 1  # (B, V, 2): pixel extent [-0.5, W - 0.5] -> [-1, 1]
-    side = (F.relu(norm.abs() - 1).sum(-1) * front).sum(-1)
+    inv = 1.0 / torch.where(front, z, torch.ones_like(z))  # (B, V)
+    K = K.to(points.dtype)
+    x, y = points[..., 0] * inv, points[..., 1] * inv  # (B, V) normalised camera coordinates
+    u = K[0, 0] * x + K[0, 1] * y + K[0, 2]
+    v = K[1, 1] * y + K[1, 2]
+    # pixel extent [-0.5, W - 0.5] -> [-1, 1]
+    side = ((F.relu(((2 * u + 1) / width - 1).abs() - 1)
+             + F.relu(((2 * v + 1) / height - 1).abs() - 1)) * front).sum(-1)
     depth = (F.relu(near - z) + F.relu(z - far)).sum(-1)
     out = side + depth  # (B,)
     return out.sum() if reduction == "sum" else out
