@@ -1,44 +1,93 @@
-"""Score methods on a benchmark suite: the four E-metrics, ground-truth errors and timings.
+"""Score methods on a benchmark suite: the four E-metrics, ground-truth errors, collisions and
+seconds per scene, in one table.
 
-    python benchmarks/method_suite.py --suite DIR [--limit N] [--methods independent phosa ours]
+    python benchmarks/method_suite.py --suite DIR [--limit N]
+        [--methods independent,phosa,paper,ours] [--ablations [no_depth_search,...]]
         [--override key=value ...] [--csv FILE]
 
-Prints, per method, the metrics averaged over images (eval.metrics.average_over_images), the
-share of interpenetrating candidate pairs relative to ``independent``, per-stage times and
-peak resident memory. Without --suite it uses the built-in default suite. --csv writes every
-scene's metrics (one row per method and scene) for a closer look.
+Each column is the mean over the scenes where every row has that metric (paired over
+scenes; its n is shown in the last row). ``colliding`` is the number of interpenetrating
+candidate pairs per scene, ``s/scene`` the wall time of the method on one scene (one torch
+thread). ``--ablations`` runs ``method=ours`` in full and with each extra ablated
+(all of ``recon.config.EXTRA_ABLATIONS`` when no list is given) instead of the methods.
+Without --suite it uses the built-in default suite. --csv writes every scene's metrics.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import resource
 import time
-from collections import defaultdict
 
 import torch
 
 from eval import metrics
-from recon.config import compose_config
+from recon.config import EXTRA_ABLATIONS, compose_config
 from recon.data.suite import ensure_default_suite
 from recon.harness.scenes import find_scenes
 from recon.pipeline import load_scene_input, reconstruct_scene
 
-KEYS = ("E_H-col", "E_H-depth", "E_HO-col", "E_HO-depth", "H-pen_cm", "HO-pen_cm", "PCDR",
-        "trans_err_m", "v2v_err_m", "rot_err_deg", "rot_err_sym_deg")
+COLUMNS = (("E_H-col", "E_H-col"), ("E_H-depth", "E_H-depth"), ("E_HO-col", "E_HO-col"),
+           ("E_HO-depth", "E_HO-depth"), ("PCDR", "PCDR"), ("trans_err_m", "centroid m"),
+           ("trans_err_H_m", "people m"), ("trans_err_O_m", "objects m"),
+           ("rot_err_sym_deg", "rot sym deg"), ("v2v_err_m", "per-vertex m"),
+           ("colliding", "colliding"), ("seconds", "s/scene"))
 
 
-def _pooled_collisions(rows: list[dict]) -> float | None:
-    pairs = sum((r.get("n_pairs_H") or 0) + (r.get("n_pairs_HO") or 0) for r in rows)
-    hits = sum((r.get("n_colliding_H") or 0) + (r.get("n_colliding_HO") or 0) for r in rows)
-    return 100.0 * hits / pairs if pairs else None
+def run_rows(folders, runs: list[tuple[str, list[str]]]) -> dict[str, dict[str, dict]]:
+    """{row label: {scene: metrics + colliding + seconds}} for (label, overrides) runs."""
+    out: dict[str, dict[str, dict]] = {}
+    for label, overrides in runs:
+        cfg = compose_config(["tracker=none", *overrides])
+        out[label] = {}
+        for folder in folders:
+            inp = load_scene_input(folder)
+            t0 = time.perf_counter()
+            result = reconstruct_scene(inp, cfg, device="cpu")
+            seconds = time.perf_counter() - t0
+            row = metrics.score_scene(result.result, gt=inp.gt, init=result.init)
+            row["colliding"] = (row.get("n_colliding_H") or 0) + (row.get("n_colliding_HO") or 0)
+            row["seconds"] = seconds
+            out[label][folder.name] = row
+            print(f"  {label:28s} {folder.name:16s} {seconds:6.1f} s  " + " ".join(
+                f"{k}={_fmt(row.get(k))}" for k in ("E_HO-depth", "PCDR", "trans_err_m")),
+                flush=True)
+    return out
+
+
+def paired_means(rows: dict[str, dict[str, dict]]) -> tuple[dict[str, dict], dict[str, int]]:
+    """Per row label and column key, the mean over the scenes where every label has a finite
+    value for that key; and the number of such scenes per key."""
+    labels = list(rows)
+    scenes = sorted(set.intersection(*(set(r) for r in rows.values()))) if rows else []
+    means: dict[str, dict] = {label: {} for label in labels}
+    counts: dict[str, int] = {}
+    for key, _ in COLUMNS:
+        common = [s for s in scenes if all(_finite(rows[lb][s].get(key)) for lb in labels)]
+        counts[key] = len(common)
+        for label in labels:
+            vals = [float(rows[label][s][key]) for s in common]
+            means[label][key] = sum(vals) / len(vals) if vals else None
+    return means, counts
+
+
+def format_table(means: dict[str, dict], counts: dict[str, int]) -> str:
+    head = "| row | " + " | ".join(name for _, name in COLUMNS) + " |"
+    lines = [head, "|---" * (len(COLUMNS) + 1) + "|"]
+    for label, row in means.items():
+        lines.append(f"| {label} | " + " | ".join(_fmt(row[k]) for k, _ in COLUMNS) + " |")
+    lines.append("| n scenes | " + " | ".join(str(counts[k]) for k, _ in COLUMNS) + " |")
+    return "\n".join(lines)
 
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--suite", default=None)
     p.add_argument("--limit", type=int, default=None)
-    p.add_argument("--methods", nargs="+", default=["independent", "phosa", "ours"])
+    p.add_argument("--methods", default="independent,phosa,paper,ours")
+    p.add_argument("--ablations", nargs="?", const=",".join(EXTRA_ABLATIONS), default=None,
+                   help="ours in full and with each of these ablations (default: every extra)")
     p.add_argument("--override", nargs="*", default=[])
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--csv", default=None, help="write per-scene metrics to this CSV file")
@@ -47,51 +96,31 @@ def main() -> None:
     root = args.suite or str(ensure_default_suite())
     limit = [f"data.limit={args.limit}"] if args.limit else []
     folders = find_scenes(compose_config([f"data.root={root}", *limit]))
-    summary, per_scene = {}, []
-    for method in args.methods:
-        cfg = compose_config([f"method={method}", "tracker=none", *args.override])
-        rows, init_rows, times = [], [], defaultdict(list)
-        start = time.perf_counter()
-        for folder in folders:
-            inp = load_scene_input(folder)
-            t0 = time.perf_counter()
-            out = reconstruct_scene(inp, cfg, device="cpu")
-            times["scene"].append(time.perf_counter() - t0)
-            for stage in out.stages:
-                times[stage.name].append(stage.seconds)
-            rows.append(metrics.score_scene(out.result, gt=inp.gt, init=out.init))
-            init_rows.append(metrics.score_scene(out.init, gt=inp.gt))
-            per_scene.append({"method": method, "scene": folder.name,
-                              "seconds": times["scene"][-1], **rows[-1]})
-            print(f"  {method:12s} {folder.name:16s} {times['scene'][-1]:6.1f} s  "
-                  + " ".join(f"{k}={_fmt(rows[-1].get(k))}" for k in KEYS[:4]), flush=True)
-        avg = metrics.average_over_images(rows)
-        avg["collide_pct"] = _pooled_collisions(rows)
-        avg["collide_pct_init"] = _pooled_collisions(init_rows)
-        summary[method] = (avg, times, time.perf_counter() - start)
+    if args.ablations is not None:
+        names = ["full", *[a for a in args.ablations.split(",") if a]]
+        runs = [(f"ours/{a}", ["method=ours", f"ablation={a}", *args.override]) for a in names]
+    else:
+        runs = [(m, [f"method={m}", *args.override]) for m in args.methods.split(",") if m]
+    rows = run_rows(folders, runs)
     if args.csv:
         import pandas as pd
 
-        pd.DataFrame(per_scene).to_csv(args.csv, index=False)
-    base = summary.get("independent", (None,))[0]
-    print(f"\n{len(folders)} scenes from {root}; torch threads {args.threads}")
-    print("| method | " + " | ".join(KEYS) + " | colliding pairs % | vs independent |")
-    print("|---" * (len(KEYS) + 3) + "|")
-    for method, (avg, _, _) in summary.items():
-        rel = None
-        if base and base["collide_pct"]:
-            rel = 100.0 * (1 - avg["collide_pct"] / base["collide_pct"])
-        print(f"| {method} | " + " | ".join(_fmt(avg.get(k)) for k in KEYS)
-              + f" | {_fmt(avg['collide_pct'])} | {_fmt(rel)}% lower |")
-    print("\nseconds per scene (median): " + "; ".join(
-        f"{m}: " + ", ".join(f"{k} {sorted(v)[len(v) // 2]:.1f}" for k, v in t.items())
-        for m, (_, t, _) in summary.items()))
+        pd.DataFrame([{"row": label, "scene": scene, **vals} for label, per in rows.items()
+                      for scene, vals in per.items()]).to_csv(args.csv, index=False)
+    means, counts = paired_means(rows)
+    print(f"\n{len(folders)} scenes from {root}; torch threads {args.threads}; columns are "
+          "means over the scenes every row can be scored on")
+    print(format_table(means, counts))
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"peak RSS {peak:.0f} MB")
 
 
+def _finite(v) -> bool:
+    return v is not None and math.isfinite(float(v))
+
+
 def _fmt(v) -> str:
-    return "n/a" if v is None else f"{v:.2f}"
+    return "n/a" if v is None else f"{v:.3f}" if abs(v) < 10 else f"{v:.1f}"
 
 
 if __name__ == "__main__":
