@@ -3,7 +3,7 @@ seconds per scene, in one table.
 
     python benchmarks/method_suite.py --suite DIR [--limit N]
         [--methods independent,phosa,paper,ours] [--ablations [no_depth_search,...]]
-        [--override key=value ...] [--csv FILE]
+        [--override key=value ...] [--csv FILE] [--cache DIR]
 
 Each column is the mean over the scenes where every row has that metric (paired over
 scenes; its n is shown in the last row). ``colliding`` is the number of interpenetrating
@@ -35,7 +35,8 @@ COLUMNS = (("E_H-col", "E_H-col"), ("E_H-depth", "E_H-depth"), ("E_HO-col", "E_H
            ("colliding", "colliding"), ("seconds", "s/scene"))
 
 
-def run_rows(folders, runs: list[tuple[str, list[str]]]) -> dict[str, dict[str, dict]]:
+def run_rows(folders, runs: list[tuple[str, list[str]]], cache=None
+             ) -> dict[str, dict[str, dict]]:
     """{row label: {scene: metrics + colliding + seconds}} for (label, overrides) runs."""
     out: dict[str, dict[str, dict]] = {}
     for label, overrides in runs:
@@ -44,7 +45,7 @@ def run_rows(folders, runs: list[tuple[str, list[str]]]) -> dict[str, dict[str, 
         for folder in folders:
             inp = load_scene_input(folder)
             t0 = time.perf_counter()
-            result = reconstruct_scene(inp, cfg, device="cpu")
+            result = reconstruct_scene(inp, cfg, cache=cache, device="cpu")
             seconds = time.perf_counter() - t0
             row = metrics.score_scene(result.result, gt=inp.gt, init=result.init)
             row["colliding"] = (row.get("n_colliding_H") or 0) + (row.get("n_colliding_HO") or 0)
@@ -91,6 +92,9 @@ def main() -> None:
     p.add_argument("--override", nargs="*", default=[])
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--csv", default=None, help="write per-scene metrics to this CSV file")
+    p.add_argument("--cache", default=None,
+                   help="share stage results (object fits, SDF grids) through this folder; "
+                        "s/scene then counts cached stages as read, not computed")
     args = p.parse_args()
     torch.set_num_threads(args.threads)
     root = args.suite or str(ensure_default_suite())
@@ -101,7 +105,12 @@ def main() -> None:
         runs = [(f"ours/{a}", ["method=ours", f"ablation={a}", *args.override]) for a in names]
     else:
         runs = [(m, [f"method={m}", *args.override]) for m in args.methods.split(",") if m]
-    rows = run_rows(folders, runs)
+    cache = None
+    if args.cache:
+        from recon.cache import DiskCache
+
+        cache = DiskCache(args.cache)
+    rows = run_rows(folders, runs, cache)
     if args.csv:
         import pandas as pd
 

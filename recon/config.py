@@ -27,10 +27,11 @@ METHODS = ("ours", "paper", "phosa", "independent")
 # (its second block); each ablation file says which block it belongs to (AblationConfig.group).
 PAPER_ABLATIONS = ("no_collision", "no_depth", "no_interaction", "no_occ_sil", "no_inpaint")
 EXTRA_ABLATIONS = ("no_depth_search", "no_pair_depth", "no_collision_ramp", "no_reprojection",
-                   "no_human_scale_prior")
+                   "no_human_scale_prior", "no_depth_prior")
 ABLATIONS = ("full", *PAPER_ABLATIONS, *EXTRA_ABLATIONS)
 ABLATION_GROUPS = ("none", "paper", "extra")
-EXTRAS = ("depth_search", "pair_depth", "collision_ramp", "reprojection", "human_scale_prior")
+EXTRAS = ("depth_search", "pair_depth", "collision_ramp", "reprojection", "human_scale_prior",
+          "depth_prior")
 DETECTORS = ("colour_key", "coco")
 BODY_MODELS = ("anny", "smplx")
 INPAINTERS = ("telea", "ns", "biharmonic")
@@ -159,6 +160,17 @@ class HumanScalePriorExtra:
 
 
 @dataclass
+class DepthPriorExtra:
+    """Joint stage: sum_i ((log z_i - log z_i0) / sigma_i)^2 — an instance moves in depth as
+    far as its depth is uncertain: people by ``people_sigma`` (a weak-perspective regressor's
+    relative depth error), objects by their category's relative size spread."""
+
+    enabled: bool = False
+    weight: float = 5.0
+    people_sigma: float = 0.2
+
+
+@dataclass
 class Extras:
     """What ours adds to the paper; each is switched here and ablated by its own file."""
 
@@ -167,6 +179,7 @@ class Extras:
     collision_ramp: CollisionRampExtra = field(default_factory=CollisionRampExtra)
     reprojection: ReprojectionExtra = field(default_factory=ReprojectionExtra)
     human_scale_prior: HumanScalePriorExtra = field(default_factory=HumanScalePriorExtra)
+    depth_prior: DepthPriorExtra = field(default_factory=DepthPriorExtra)
 
 
 @dataclass
@@ -236,6 +249,7 @@ class AblationConfig:
     collision_ramp: bool = True
     reprojection: bool = True
     human_scale_prior: bool = True
+    depth_prior: bool = True
 
 
 @dataclass
@@ -373,6 +387,9 @@ def _check_extras(extras) -> None:
     for key in ("humans", "joint"):
         _check_range(f"method.extras.reprojection.{key}", extras.reprojection[key], 0.0)
     _check_range("method.extras.human_scale_prior.weight", extras.human_scale_prior.weight, 0.0)
+    _check_range("method.extras.depth_prior.weight", extras.depth_prior.weight, 0.0)
+    _check_range("method.extras.depth_prior.people_sigma", extras.depth_prior.people_sigma,
+                 1e-3)
 
 
 def _check_ablation(ab) -> None:

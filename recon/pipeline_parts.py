@@ -62,6 +62,7 @@ def stage_settings(cfg) -> StageSettings:
     hw["reprojection"] = float(ex.reprojection.humans) if on["reprojection"] else 0.0
     jw["reprojection"] = float(ex.reprojection.joint) if on["reprojection"] else 0.0
     hw["scale_prior"] = float(ex.human_scale_prior.weight) if on["human_scale_prior"] else 0.0
+    jw["depth_prior"] = float(ex.depth_prior.weight) if on["depth_prior"] else 0.0
     humans = HumanStageSettings(
         iterations=int(m.humans.iterations), lr=float(m.humans.lr),
         optimise=tuple(m.humans.optimise), weights=hw,
@@ -90,7 +91,8 @@ def stage_settings(cfg) -> StageSettings:
             collision_ramp=float(ex.collision_ramp.factor) if on["collision_ramp"] else 1.0,
             depth_search=int(ex.depth_search.candidates) if search else 0,
             depth_search_range=float(ex.depth_search.range),
-            depth_search_people=bool(ex.depth_search.people), log_every=log_every)
+            depth_search_people=bool(ex.depth_search.people),
+            people_depth_sigma=float(ex.depth_prior.people_sigma), log_every=log_every)
         occlusion = {k: cfg.occlusion[k] for k in
                      ("iou_threshold", "max_occluders", "inpainter", "dilate", "radius")}
     return StageSettings(bool(m.humans.enabled), humans, objects, fit.inpainting,

@@ -90,6 +90,8 @@ def test_ours_is_the_paper_with_every_extra_switched_on():
     assert o.humans.weights["h_depth"] == 300.0
     assert o.joint.weights["reprojection"] == o.humans.weights["reprojection"] == 50.0
     assert o.humans.weights["scale_prior"] == 10.0
+    assert o.joint.weights["depth_prior"] == 5.0 and o.joint.people_depth_sigma == 0.2
+    assert p.joint.weights["depth_prior"] == 0.0
 
 
 @pytest.mark.parametrize("ablation, check", [
@@ -100,6 +102,7 @@ def test_ours_is_the_paper_with_every_extra_switched_on():
     ("no_reprojection", lambda s: s.joint.weights["reprojection"] == 0.0
      and s.humans.weights["reprojection"] == 0.0),
     ("no_human_scale_prior", lambda s: s.humans.weights["scale_prior"] == 0.0),
+    ("no_depth_prior", lambda s: s.joint.weights["depth_prior"] == 0.0),
 ])
 def test_each_extra_ablation_turns_off_only_its_extra(ablation, check):
     from dataclasses import asdict

@@ -245,3 +245,25 @@ def test_depth_search_leaves_a_right_order_alone_and_the_collision_weights_ramp(
     assert _ramped(w, ramp, 2)["ho_collision"] == pytest.approx(4 * w["ho_collision"])
     assert {k: v for k, v in last.items() if "collision" not in k} == \
         {k: v for k, v in w.items() if "collision" not in k}
+
+
+@pytest.mark.parametrize("certain", ["person", "board"])
+def test_the_depth_prior_moves_the_instance_whose_depth_is_least_certain(certain):
+    """The board placed behind the person against the masks: the depth search fixes the order
+    by sliding whichever of the two has the looser depth uncertainty."""
+    from recon.bodies import load_body_model
+    from recon.optimize.joint import optimise_joint
+    from recon.pipeline_parts import grids_for_objects, grids_for_people
+
+    person, board = _surfboard_in_front(load_body_model("anny"))
+    board.scale_std = 0.5 if certain == "person" else 0.01
+    weights = dict(_ours().joint.weights, depth_prior=5.0)
+    settings = dataclasses.replace(_ours().joint, iterations=1, weights=weights,
+                                   people_depth_sigma=0.01 if certain == "person" else 0.5)
+    record = optimise_joint([person], [board], grids_for_people([person], None),
+                            grids_for_objects([board], None), CAM, settings)
+    moved = record.meta["depth_search"]
+    if certain == "person":
+        assert moved["h0"] == 1.0 and moved["o0"] < 0.85, moved
+    else:
+        assert moved["o0"] == 1.0 and moved["h0"] > 1.15, moved

@@ -13,3 +13,4 @@ pair_depth: true
 collision_ramp: true
 reprojection: true
 human_scale_prior: true
+depth_prior: true

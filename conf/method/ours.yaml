@@ -8,7 +8,11 @@
 #   of PHOSA's pixel sums;
 # - collision_ramp: the collision weights grow geometrically x factor over the joint stage;
 # - reprojection: each person's centroid keeps its image position (both stages);
-# - human_scale_prior: a scale prior on people in the human stage.
+# - human_scale_prior: a scale prior on people in the human stage;
+# - depth_prior: in the joint stage, sum_i ((log z_i - log z_i0) / sigma_i)^2, so the instance
+#   whose depth is least certain moves to fix an order or a collision: people sigma =
+#   people_sigma (a weak-perspective regressor's relative depth error), objects their
+#   category's relative size spread (a silhouette fixes size / depth, not either).
 defaults:
   - paper
   - _self_
@@ -35,3 +39,7 @@ extras:
   human_scale_prior:
     enabled: true
     weight: 10.0
+  depth_prior:
+    enabled: true
+    weight: 5.0  # measured on a generated suite (recon-synth --seed 5 --count 8)
+    people_sigma: 0.2

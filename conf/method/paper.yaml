@@ -64,3 +64,4 @@ extras:
   collision_ramp: {enabled: false}
   reprojection: {enabled: false}
   human_scale_prior: {enabled: false}
+  depth_prior: {enabled: false}

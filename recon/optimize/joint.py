@@ -87,6 +87,9 @@ class JointStageSettings:
     depth_search: int
     depth_search_range: float
     depth_search_people: bool  # people take part in the search (else objects only)
+    # people's log-depth uncertainty in the depth prior (weights["depth_prior"]; objects use
+    # their category's relative size spread)
+    people_depth_sigma: float
     log_every: int
     lr_pixels: float = 0.5  # objects' image position (pixels per step)
     lr_depth: float = 0.01  # objects' log depth and log relative size
@@ -214,6 +217,13 @@ def _search_depths(people: list[Person], objects: list[ObjectFit], joint_terms,
     return chosen
 
 
+def _log_depths(people: list[Person], objects: list[ObjectFit]) -> torch.Tensor:
+    """(N,) log depth of each person's proxy centroid and each object's translation."""
+    z = [torch.log(p.world("proxy")[:, 2].mean()) for p in people]
+    z += [o.pose.uvl[2] for o in objects]
+    return torch.stack(z)
+
+
 def _set_poses(objects: list[ObjectFit], pix: list[torch.Tensor], dep: list[torch.Tensor],
                rel: list[torch.Tensor]) -> None:
     for o, uv, d, r in zip(objects, pix, dep, rel, strict=True):
@@ -293,6 +303,12 @@ def optimise_joint(people: list[Person], objects: list[ObjectFit], person_grids,
     ho_keep = _ho_keep(people, objects) if settings.grip_exclusion else None
     means = torch.tensor([1.0] * n_h + [o.scale_mean for o in objects], device=device)
     stds = torch.tensor([0.1] * n_h + [o.scale_std for o in objects], device=device)
+    # depth uncertainty per instance (log depth): people as the regressor placed them, objects
+    # their category's relative size spread (a silhouette fixes size / depth, not either)
+    sigma = torch.tensor([settings.people_depth_sigma] * n_h
+                         + [o.scale_std / o.scale_mean for o in objects], device=device)
+    with torch.no_grad():
+        log_z0 = _log_depths(people, objects) if (people or objects) else None
 
     def joint_terms() -> dict[str, torch.Tensor]:
         view, obj_worlds = _view(people, objects, person_grids, object_grids, ho_keep)
@@ -309,6 +325,8 @@ def optimise_joint(people: list[Person], objects: list[ObjectFit], person_grids,
             terms["occ_sil"] = sil.loss(objects, obj_worlds)
         scales = [p.log_s.exp() for p in people] + [o.pose.log_s.exp() for o in objects]
         terms["scale_prior"] = scale_prior(torch.stack(scales), means, stds)
+        if w.get("depth_prior", 0) > 0:
+            terms["depth_prior"] = (((_log_depths(people, objects) - log_z0) / sigma) ** 2).sum()
         if people and w.get("reprojection", 0) > 0:
             terms["reprojection"] = reprojection_term(
                 stack_centroids(view.collision_vertices[:n_h]), reference, camera)

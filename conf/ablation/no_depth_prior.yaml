@@ -1,0 +1,3 @@
+name: no_depth_prior
+group: extra
+depth_prior: false
