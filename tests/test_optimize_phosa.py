@@ -46,7 +46,7 @@ def test_random_rotations_are_rotations_and_round_trip_through_6d():
     assert torch.allclose(rot6d_to_matrix(matrix_to_rot6d(R)), R, atol=1e-9)
 
 
-def test_box_translation_puts_the_projected_box_on_the_mask_box():
+def test_box_translation_matches_the_mask_box_diagonal_and_centre():
     ex = load_library().get("bench/park")
     v = torch.tensor(np.asarray(ex.vertices), dtype=torch.float32)
     R = random_rotations(5, seed=1)
@@ -57,9 +57,10 @@ def test_box_translation_puts_the_projected_box_on_the_mask_box():
         uv = project(rotated[k] + t[k], CAM, 0.01)[:, :2]
         lo, hi = uv.amin(0), uv.amax(0)
         centre = (lo + hi) / 2
-        assert abs(float(centre[0]) - 279.5) < 25 and abs(float(centre[1]) - 209.5) < 25
+        assert abs(float(centre[0]) - 279.5) < 2 and abs(float(centre[1]) - 209.5) < 2
         w, h = float(hi[0] - lo[0]), float(hi[1] - lo[1])
-        assert max(w / 160, h / 120) == pytest.approx(1.0, abs=0.35)  # the box, to perspective
+        assert (w * w + h * h) ** 0.5 == pytest.approx(200.0, rel=0.02)  # the diagonal
+        assert max(w / 160, h / 120) >= 0.99  # the box fits inside or spans it
 
 
 def test_pose_search_fits_a_rendered_mask():

@@ -70,19 +70,30 @@ def matrix_to_rot6d(R: Tensor) -> Tensor:
 
 
 def box_translation(rotated: Tensor, box: tuple[float, float, float, float],
-                    camera: Camera) -> Tensor:
-    """(B, 3) translations that put each rotated mesh (B, V, 3) where its projected box
-    matches ``box`` (x0, y0, x1, y1 in pixels): depth from the box size, x, y from its
-    centre."""
+                    camera: Camera, steps: int = 20) -> Tensor:
+    """(B, 3) translations that put each rotated mesh (B, V, 3) where its projected box has
+    the diagonal and the centre of ``box`` (x0, y0, x1, y1 in pixels), as PHOSA initialises
+    its hypotheses: a fixed-point iteration on the projected box (depth from the ratio of
+    diagonals, x, y from the centres' offset)."""
     x0, y0, x1, y1 = box
-    lo, hi = rotated.amin(1), rotated.amax(1)  # (B, 3)
-    ext = hi - lo
-    z = camera.f * torch.maximum(ext[:, 0] / max(x1 - x0, 1.0), ext[:, 1] / max(y1 - y0, 1.0))
-    centre = (lo + hi) / 2
-    u, v = 0.5 * (x0 + x1) - 0.5, 0.5 * (y0 + y1) - 0.5
-    tx = (u - camera.cx) / camera.f * z - centre[:, 0]
-    ty = (v - camera.cy) / camera.f * z - centre[:, 1]
-    return torch.stack([tx, ty, z - centre[:, 2]], dim=1)
+    diag = math.hypot(x1 - x0, y1 - y0)
+    centre = torch.tensor([0.5 * (x0 + x1) - 0.5, 0.5 * (y0 + y1) - 0.5], dtype=rotated.dtype,
+                          device=rotated.device)
+    offset = (rotated.amin(1) + rotated.amax(1)) / 2  # (B, 3) the mesh's box centre
+    ext = rotated.amax(1) - rotated.amin(1)
+    z = camera.f * ext[:, :2].norm(dim=1) / max(diag, 1.0) - offset[:, 2]  # (B,)
+    xy = torch.zeros(len(rotated), 2, dtype=rotated.dtype, device=rotated.device)
+    pp = torch.tensor([camera.cx, camera.cy], dtype=rotated.dtype, device=rotated.device)
+    for _ in range(steps):
+        t = torch.cat([xy, z[:, None]], dim=1)
+        p = rotated + t[:, None]  # (B, V, 3)
+        uv = camera.f * p[..., :2] / p[..., 2:].clamp(min=1e-3) + pp
+        lo, hi = uv.amin(1), uv.amax(1)
+        ratio = (hi - lo).norm(dim=1) / max(diag, 1.0)
+        depth = z + offset[:, 2]
+        z = depth * ratio - offset[:, 2]
+        xy = xy + (centre - (lo + hi) / 2) * (z + offset[:, 2])[:, None] / camera.f
+    return torch.cat([xy, z[:, None]], dim=1)
 
 
 class _Crop:
