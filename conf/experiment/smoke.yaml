@@ -15,6 +15,12 @@ method:
     resolution: 64
   joint:
     iterations: 3
+  phosa:
+    iterations: 3
+    objects:
+      hypotheses: 4
+      batch: 4
+      iterations: 2
 
 render:
   resolution: 64
