@@ -205,7 +205,7 @@ def test_joint_stage_brings_an_object_to_its_observed_side_of_a_person(people_sl
 
     before = metrics.score_scene(scene())
     assert before["E_HO-depth"] > 90
-    weights = dict(_ours().joint.weights, ho_depth=10.0, h_depth=10.0)
+    weights = dict(_ours().joint.weights, ho_depth=10.0, h_depth=10.0, depth_prior=0.0)
     settings = dataclasses.replace(_ours().joint, weights=weights, depth_normalisation="pair",
                                    collision_ramp=20.0, depth_search=9,
                                    depth_search_people=people_slide)
