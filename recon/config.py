@@ -167,7 +167,7 @@ class DepthPriorExtra:
 
     enabled: bool = False
     weight: float = 5.0
-    people_sigma: float = 0.2
+    people_sigma: float = 0.8
 
 
 @dataclass
