@@ -42,4 +42,4 @@ extras:
   depth_prior:
     enabled: true
     weight: 5.0  # measured on a generated suite (recon-synth --seed 5 --count 8)
-    people_sigma: 0.8  # measured with 0.2, 0.4, 0.8 on the same suite
+    people_sigma: 0.8  # 0.2, 0.4 and 0.8 measured on that suite; 0.8 best on every error
