@@ -10,7 +10,8 @@
 # pairwise_ordinal_depth), its depth clamp 2, the intrinsic-scale prior on objects and people,
 # interaction partners by box overlap with PHOSA's per-class expansions.
 # Nothing else: no depth search, no per-pair depth normalisation, no collision ramp, no
-# reprojection anchor, no scale prior in the human stage (see `extras`, all off).
+# reprojection anchor, no scale prior in the human stage, no depth prior (see `extras`, all
+# off).
 #
 # Choices the paper leaves open, with the values used here:
 # - loss weights (the paper gives none): depth terms 1 (PHOSA's default row), collision 10,

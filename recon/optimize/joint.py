@@ -8,9 +8,11 @@
 The objects' silhouettes are rendered in their own crops against the target each object was
 fitted to. The depth-order terms are PHOSA's pixel sums over pairs in the paper's method.
 
-Ours adds four extras (each a setting, see JointStageSettings, switched by the method's
-``extras`` and ablated one by one): the people's reprojection anchor (see the human stage),
-and three choices that make the depth order reachable:
+Ours adds five extras here (each a setting, see JointStageSettings, switched by the method's
+``extras`` and ablated one by one): the people's reprojection anchor (see the human stage), a
+depth prior sum_i ((log z_i - log z_i0) / sigma_i)^2 that lets the instances whose depth is
+least certain move most (people: a regressor's depth; objects: their category's size
+spread), and three choices that make the depth order reachable:
 - before any gradient step, a *depth search* slides each instance along its viewing rays
   (which leaves its projection unchanged) when that at least halves the depth-order terms and
   lowers the joint loss: gradient steps cannot carry one instance through another, since the
