@@ -127,3 +127,36 @@ def test_joint_stage_fixes_a_human_human_order_by_scale(body_model):
         assert z[1] < z[0], z
         for p, uv in zip(people, before, strict=True):
             assert torch.allclose(project(p.world("full"), CAM, 0.01)[:, :2], uv, atol=1e-2)
+
+
+def test_joint_stage_terms_carry_the_class_weights():
+    """One laptop at 1.3 x its prior size: the first recorded scale term is PHOSA's laptop
+    weight x (s - mean)^2 and the silhouette term its sil weight x the kept-pixel ratio."""
+    import math
+
+    from recon.optimize.phosa import _crop_target
+    from recon.optimize.state import ObjectFit, Placed
+
+    ex = load_library().get("laptop/13in")
+    v = torch.tensor(np.asarray(ex.vertices), dtype=torch.float32)
+    faces = torch.tensor(np.asarray(ex.faces), dtype=torch.int64)
+    pose = Placed.from_translation(roma.rotvec_to_rotmat(torch.tensor([0.6, 0.3, 0.0])),
+                                   torch.tensor([0.1, 0.2, 3.0]), torch.tensor(math.log(1.3)),
+                                   (CAM.f, CAM.cx, CAM.cy))
+    with torch.no_grad():
+        mask = render_meshes([pose.apply(v)], faces, CAM, with_depth=False).coverage[0].numpy()
+    shifted = np.roll(mask, 6, axis=1)  # the observed mask a little to the right
+    obj = ObjectFit(id="o0", category="laptop", exemplar=ex.name, vertices=v, faces=faces,
+                    part_ids={}, contacts={}, scale_mean=1.0, scale_std=0.1, pose=pose,
+                    target=shifted, eta=np.ones_like(mask), visible_mask=shifted)
+    settings = dataclasses.replace(_phosa().joint, iterations=1)
+    row = settings.weights["laptop"]
+    crop, target = _crop_target(0, [shifted], CAM, settings)
+    with torch.no_grad():
+        sil = render_meshes([pose.apply(v)], faces, crop, with_depth=False).silhouette[0]
+    keep, ref = (target >= 0).numpy(), (target > 0).numpy()
+    ratio = float(((keep * sil.numpy() - ref) ** 2).sum() / keep.sum())
+    record = optimise_phosa([], [obj], CAM, settings)
+    assert record.history["scale"][0] == pytest.approx(row["scale"] * 0.3 ** 2, rel=1e-5)
+    assert record.history["sil"][0] == pytest.approx(row["sil"] * ratio, rel=1e-5)
+    assert row["scale"] == 1e3 and row["sil"] == 10
