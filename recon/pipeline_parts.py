@@ -1,10 +1,10 @@
-"""The steps ``recon.pipeline`` wires: config to stage settings, detection, placing people
-from the regressor output, fitting objects, SDF grids, and scenes in the exchange format."""
+"""The steps ``recon.pipeline`` wires: detection, placing people from the regressor output,
+fitting objects (the paper's fit or PHOSA's pose search), SDF grids, and scenes in the
+exchange format; the stage settings come from ``recon.stage_settings``."""
 
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass
 
 import numpy as np
 import torch
@@ -13,8 +13,6 @@ from recon.cache import DiskCache, content_key
 from recon.errors import ReconError
 from recon.losses import SDFGrid, sdf_grid
 from recon.optimize.common import StageRecord
-from recon.optimize.humans import DEFAULT_HUMAN_WEIGHTS, HumanStageSettings
-from recon.optimize.joint import DEFAULT_JOINT_WEIGHTS, JointStageSettings
 from recon.optimize.objects import (
     Candidate,
     FitResult,
@@ -22,72 +20,19 @@ from recon.optimize.objects import (
     best_fit,
     object_fit,
 )
+from recon.optimize.phosa_objects import PhosaObjectSettings, phosa_fit
 from recon.optimize.state import ObjectFit, Person
 from recon.scene import Instance, Scene, mask_bbox
+from recon.stage_settings import StageSettings, stage_settings
+
+__all__ = ["StageSettings", "build_people", "detect", "fit_objects", "grids_for_objects",
+           "grids_for_people", "match_people", "stage_settings", "to_scene"]
 
 log = logging.getLogger(__name__)
 SDF_RESOLUTION = 32
-_HUMAN_KEYS = {"collision": "h_collision", "depth": "h_depth", "interaction": "h_interaction",
-               "scale_prior": "scale_prior", "reprojection": "reprojection"}
-
-
-@dataclass(frozen=True)
-class StageSettings:
-    humans_enabled: bool
-    humans: HumanStageSettings
-    objects: ObjectStageSettings
-    inpainting: bool
-    joint_enabled: bool
-    joint: JointStageSettings
-    occlusion: dict
-
-
 def inpainter_params(occ) -> dict:
     """The occlusion group's settings the chosen inpainter takes (the radius: OpenCV's)."""
     return {"radius": occ["radius"]} if occ["inpainter"] in ("telea", "ns") else {}
-
-
-def stage_settings(cfg) -> StageSettings:
-    """Read the method, ablation, occlusion and render groups into frozen stage settings."""
-    from recon.config import ablated_weights, object_fit_options
-
-    m, ab = cfg.method, cfg.ablation
-    log_every = int(cfg.tracker.get("log_every", 10)) if "tracker" in cfg else 10
-    hw = dict(DEFAULT_HUMAN_WEIGHTS)
-    for key, value in ablated_weights(m.humans.weights, ab).items():
-        hw[_HUMAN_KEYS.get(key, key)] = value
-    humans = HumanStageSettings(iterations=int(m.humans.iterations), lr=float(m.humans.lr),
-                                optimise=tuple(m.humans.optimise), weights=hw,
-                                log_every=log_every)
-    fit = object_fit_options(cfg)
-    objects = ObjectStageSettings(
-        hypotheses=int(m.objects.hypotheses), iterations=int(m.objects.iterations),
-        lr_rotation=float(m.objects.lr), exemplars=int(m.objects.exemplars),
-        resolution=int(m.objects.resolution), edge_weight=fit.edge_weight, use_eta=fit.eta,
-        crop_expansion=float(cfg.render.crop_expansion), seed=int(cfg.optim.seed))
-    jw = dict(DEFAULT_JOINT_WEIGHTS)
-    raw = dict(m.joint.weights)
-    occ_sil = float(raw.get("occ_sil", jw["occ_sil"]))
-    jw.update(ablated_weights(raw, ab))
-    jw["occ_sil"] = occ_sil  # no_occ_sil keeps a plain masked L2 (no eta), not no silhouette
-    joint = JointStageSettings(iterations=int(m.joint.iterations), lr_human=float(m.joint.lr),
-                               lr_rotation=float(m.joint.get("lr_rotation", 0.01)),
-                               optimise_humans=tuple(m.joint.optimise_humans), weights=jw,
-                               use_eta=fit.eta, resolution=int(cfg.render.resolution),
-                               crop_expansion=float(cfg.render.crop_expansion),
-                               grip_exclusion=bool(m.joint.get("grip_exclusion", False)),
-                               depth_normalisation=str(m.joint.get("depth_normalisation",
-                                                                   "image")),
-                               collision_ramp=float(m.joint.get("collision_ramp", 1.0)),
-                               depth_search=int(m.joint.get("depth_search", 0)),
-                               depth_search_range=float(m.joint.get("depth_search_range", 0.4)),
-                               depth_search_people=bool(m.joint.get("depth_search_people",
-                                                                    True)),
-                               log_every=log_every)
-    occlusion = {k: cfg.occlusion[k] for k in
-                 ("iou_threshold", "max_occluders", "inpainter", "dilate", "radius")}
-    return StageSettings(bool(m.humans.enabled), humans, objects, fit.inpainting,
-                         bool(m.joint.enabled), joint, occlusion)
 
 
 def detect(inp, cfg) -> list:
@@ -203,13 +148,21 @@ def _candidates(inp, detections, k, settings: StageSettings, cache, tracker) -> 
         eta = no_occlusion_indicator(det.mask, others) if settings.objects.use_eta else None
         return [Candidate((), det.mask, eta)]
     occ = settings.occlusion
-    from recon.perception import ColourKeySegmenter
+    from recon.perception.redetect import redetector_for
+    from recon.perception.refine import square_crop_box
 
+    crop = square_crop_box(det.bbox, det.mask.shape, 0.3)
+    redetect = redetector_for(settings.detector, det, crop)
+    if redetect.note is not None:
+        log.info("%s: object %d: %s", inp.name, k, redetect.note)
+        if tracker is not None:
+            tracker.log_text(f"objects/obj{k}/redetection", redetect.note,
+                             static=True)
     refinement = refine_object_masks(
-        inp.image, detections, k, ColourKeySegmenter(),
+        inp.image, detections, k, redetect.detector,
         make_inpainter(occ["inpainter"], **inpainter_params(occ)),
         iou_threshold=float(occ["iou_threshold"]), max_occluders=int(occ["max_occluders"]),
-        dilate=int(occ["dilate"]), cache=cache)
+        dilate=int(occ["dilate"]), cache=cache, crop_expansion=0.3)
     out = []
     for n, sub in enumerate(refinement.subsets):
         if tracker is not None and n > 0:
@@ -256,6 +209,37 @@ def _cached_best_fit(det, exemplars, candidates: list[Candidate], camera, scale_
                      float(data["loss"]))
 
 
+def _cached_phosa_fit(detections, k, exemplar, camera, scale_mean: float,
+                      settings: PhosaObjectSettings, record: StageRecord,
+                      cache: DiskCache | None, device) -> FitResult:
+    """PHOSA's pose search for detection ``k`` (its target ignores every other detection's
+    pixels), shared through the disk cache."""
+    own = detections[k].mask
+    others = np.zeros_like(own)
+    for j, d in enumerate(detections):
+        if j != k:
+            others |= d.mask
+
+    def compute() -> dict[str, np.ndarray]:
+        r = phosa_fit(exemplar, own, others, camera, scale_mean, settings, record, device)
+        return {"rotation": r.rotation.cpu().numpy(), "uvl": r.uvl.cpu().numpy(),
+                "log_s": np.array(r.log_s), "loss": np.array(r.loss)}
+
+    if cache is None:
+        data = compute()
+    else:
+        from recon.stage_cache import method_code_version
+
+        key = content_key(method_code_version(), own, others, camera.K,
+                          [camera.width, camera.height], repr(settings), exemplar.name,
+                          scale_mean)
+        data = cache.get_or_compute("phosa_object_fit", key, compute)
+    return FitResult(exemplar.name, Candidate((), own, None),
+                     torch.as_tensor(data["rotation"], device=device),
+                     torch.as_tensor(data["uvl"], device=device), float(data["log_s"]),
+                     float(data["loss"]))
+
+
 def fit_objects(inp, detections, library, settings: StageSettings, cache, device, tracker
                 ) -> tuple[list[ObjectFit], StageRecord]:
     """Stage 2 for every object detection whose category has exemplars."""
@@ -268,13 +252,20 @@ def fit_objects(inp, detections, library, settings: StageSettings, cache, device
             log.warning("%s: no exemplars for category '%s'; object skipped", inp.name,
                         det.category)
             continue
-        candidates = _candidates(inp, detections, k, settings, cache, tracker)
-        if not candidates:
-            raise ReconError(f"{inp.name}: object {k} ({det.category}) has no usable target mask")
         prior = library.scale_prior(det.category)
-        exemplars = library.exemplars(det.category)[: settings.objects.exemplars]
-        result = _cached_best_fit(det, exemplars, candidates, inp.camera, float(prior.mean),
-                                  settings.objects, record, cache, device)
+        if isinstance(settings.objects, PhosaObjectSettings):
+            result = _cached_phosa_fit(detections, k, library.exemplars(det.category)[0],
+                                       inp.camera, float(prior.mean), settings.objects, record,
+                                       cache, device)
+        else:
+            candidates = _candidates(inp, detections, k, settings, cache, tracker)
+            if not candidates:
+                raise ReconError(f"{inp.name}: object {k} ({det.category}) has no usable "
+                                 "target mask")
+            exemplars = library.exemplars(det.category)[: settings.objects.exemplars]
+            result = _cached_best_fit(det, exemplars, candidates, inp.camera,
+                                      float(prior.mean), settings.objects, record, cache,
+                                      device)
         fit = object_fit(f"obj{k}", det.category, library.get(result.exemplar), result,
                          det.mask, inp.camera, float(prior.mean), float(prior.std), device)
         fits.append(fit)

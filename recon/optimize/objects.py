@@ -52,7 +52,7 @@ class ObjectStageSettings:
     use_eta: bool = True
     crop_expansion: float = 0.3
     seed: int = 0
-    subset_rule: str = "iou"  # how the occluder subset is chosen (SUBSET_RULES, best_fit)
+    subset_rule: str = "loss"  # how the occluder subset is chosen (SUBSET_RULES, best_fit)
 
 
 @dataclass(frozen=True)
@@ -221,7 +221,7 @@ def best_fit(category: str, exemplars, candidates: list[Candidate], visible: np.
     ``"loss"`` is the paper's rule: the lowest L_occ-sil wins. It compares sums over different
     targets: the plain candidate's eta ignores the occluded pixels, so it has fewer pixels to
     explain and usually wins even when an inpainted target recovered the hidden part.
-    ``"iou"`` (the default) scores each fit by the soft IoU of its silhouette with its own
+    ``"iou"`` scores each fit by the soft IoU of its silhouette with its own
     target on the pixels eta keeps: a ratio, so a larger recovered target is not penalised
     for its size, and a fit that explains its target well wins whatever the target's area.
     Measured against the paper's rule on synth-v2's occluded kind: ``benchmarks/occlusion.py``.
