@@ -30,7 +30,8 @@ from recon.render import render_meshes
 VARIANTS = {
     "full": [],
     "no_inpaint": ["ablation=no_inpaint"],
-    "paper_rule": ["method.objects.subset_rule=loss"],
+    "loss_rule": ["method.objects.subset_rule=loss"],
+    "iou_rule": ["method.objects.subset_rule=iou"],
     "tau=0": ["occlusion.iou_threshold=0.0"],
     "tau=0.05": ["occlusion.iou_threshold=0.05"],
     "tau=0.1": ["occlusion.iou_threshold=0.1"],

@@ -267,7 +267,8 @@ class AblationConfig:
 
 @dataclass
 class OcclusionConfig:
-    iou_threshold: float = 0.3  # tau: box IoU above which an instance occludes an object
+    # tau: box IoU above which an instance occludes an object (the paper: 0.3; tuned: 0.0)
+    iou_threshold: float = 0.0
     max_occluders: int = 4  # at most 2**max_occluders subsets per object
     inpainter: str = "telea"  # telea | ns | biharmonic | exemplar
     dilate: int = 2  # pixels the occluder mask grows before inpainting

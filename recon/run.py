@@ -2,7 +2,7 @@
 
     recon-run                                         # method=ours on the built-in suite
     recon-run method=phosa data.root=DIR data.limit=4
-    recon-run -m 'ablation=glob(*)' occlusion.iou_threshold=0.1,0.3,0.5
+    recon-run -m 'ablation=glob(*)' occlusion.iou_threshold=0.0,0.1,0.3
     recon-run -m +experiment=ablation_grid hydra/launcher=joblib
 
 A single run writes ``outputs/<date>/<time>/``; a sweep writes ``multirun/<name>/<overrides>/``

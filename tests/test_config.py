@@ -45,7 +45,7 @@ def test_default_config_is_the_full_method_on_the_built_in_suite():
     validate(cfg)
     assert cfg.method.name == "ours" and cfg.ablation.name == "full"
     assert cfg.data.root is None and cfg.data.suite == "synth-v2" and cfg.data.split == "test"
-    assert cfg.occlusion.iou_threshold == 0.3 and cfg.occlusion.max_occluders == 4
+    assert cfg.occlusion.iou_threshold == 0.0 and cfg.occlusion.max_occluders == 4
     assert cfg.tracker.kind == "rerun" and cfg.body.model == "anny"
     assert cfg.method.humans.enabled and cfg.method.joint.enabled
     assert cfg.method.objects.inpainting and cfg.method.objects.eta
@@ -225,7 +225,7 @@ def test_ablation_grid_sweeps_every_ablation_and_three_thresholds():
     cfg = compose_config(["+experiment=ablation_grid"], return_hydra_config=True)
     params = cfg.hydra.sweeper.params
     assert params["ablation"] == "glob(*)"
-    assert params["occlusion.iou_threshold"] == "0.1,0.3,0.5"
+    assert params["occlusion.iou_threshold"] == "0.0,0.1,0.3"
     assert cfg.name == "ablation_grid" and cfg.hydra.sweep.dir == "multirun/ablation_grid"
 
 

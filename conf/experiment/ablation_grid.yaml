@@ -10,4 +10,4 @@ hydra:
   sweeper:
     params:
       ablation: glob(*)
-      occlusion.iou_threshold: 0.1,0.3,0.5
+      occlusion.iou_threshold: 0.0,0.1,0.3
