@@ -10,7 +10,9 @@ scenes; its n is shown in the last row). ``colliding`` is the number of interpen
 candidate pairs per scene, ``s/scene`` the wall time of the method on one scene (one torch
 thread). ``--ablations`` runs ``method=ours`` in full and with each extra ablated
 (all of ``recon.config.EXTRA_ABLATIONS`` when no list is given) instead of the methods.
-Without --suite it uses the built-in default suite. --csv writes every scene's metrics.
+Without --suite it uses the built-in default suite. --csv writes every scene's metrics;
+``--merge A.csv B.csv ...`` prints the paired table of rows measured by separate runs (e.g.
+one process per method on a 2-core machine).
 """
 
 from __future__ import annotations
@@ -95,7 +97,12 @@ def main() -> None:
     p.add_argument("--cache", default=None,
                    help="share stage results (object fits, SDF grids) through this folder; "
                         "s/scene then counts cached stages as read, not computed")
+    p.add_argument("--merge", nargs="+", default=None, metavar="CSV",
+                   help="print the paired table of these --csv files instead of running")
     args = p.parse_args()
+    if args.merge:
+        print(format_table(*paired_means(read_rows(args.merge))))
+        return
     torch.set_num_threads(args.threads)
     root = args.suite or str(ensure_default_suite())
     limit = [f"data.limit={args.limit}"] if args.limit else []
@@ -122,6 +129,21 @@ def main() -> None:
     print(format_table(means, counts))
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"peak RSS {peak:.0f} MB")
+
+
+def read_rows(paths: list[str]) -> dict[str, dict[str, dict]]:
+    """The rows of --csv files, as run_rows returns them (empty cells -> None)."""
+    import pandas as pd
+
+    rows: dict[str, dict[str, dict]] = {}
+    for path in paths:
+        frame = pd.read_csv(path)
+        for record in frame.to_dict("records"):
+            label, scene = record.pop("row"), record.pop("scene")
+            rows.setdefault(label, {})[scene] = {
+                k: (None if isinstance(v, float) and math.isnan(v) else v)
+                for k, v in record.items()}
+    return rows
 
 
 def _finite(v) -> bool:

@@ -30,8 +30,7 @@ from recon.render import render_meshes
 VARIANTS = {
     "full": [],
     "no_inpaint": ["ablation=no_inpaint"],
-    "loss_rule": ["method.objects.subset_rule=loss"],
-    "iou_rule": ["method.objects.subset_rule=iou"],
+    "paper_rule": ["ablation=no_iou_subset"],
     "tau=0": ["occlusion.iou_threshold=0.0"],
     "tau=0.05": ["occlusion.iou_threshold=0.05"],
     "tau=0.1": ["occlusion.iou_threshold=0.1"],

@@ -27,18 +27,17 @@ METHODS = ("ours", "paper", "phosa", "independent")
 # (its second block); each ablation file says which block it belongs to (AblationConfig.group).
 PAPER_ABLATIONS = ("no_collision", "no_depth", "no_interaction", "no_occ_sil", "no_inpaint")
 EXTRA_ABLATIONS = ("no_depth_search", "no_pair_depth", "no_collision_ramp", "no_reprojection",
-                   "no_human_scale_prior", "no_depth_prior")
+                   "no_human_scale_prior", "no_depth_prior", "no_iou_subset")
 ABLATIONS = ("full", *PAPER_ABLATIONS, *EXTRA_ABLATIONS)
 ABLATION_GROUPS = ("none", "paper", "extra")
 EXTRAS = ("depth_search", "pair_depth", "collision_ramp", "reprojection", "human_scale_prior",
-          "depth_prior")
+          "depth_prior", "iou_subset")
 DETECTORS = ("colour_key", "coco")
 BODY_MODELS = ("anny", "smplx")
 INPAINTERS = ("telea", "ns", "biharmonic", "exemplar")
 DEVICES = ("cpu", "cuda", "auto")
 TRACKERS = ("rerun", "none")
 HUMAN_DOF = ("rotation", "translation", "scale")
-SUBSET_RULES = ("loss", "iou")
 # Detections scoring lower are ignored (COCO detector): recon-prepare's --min-score default,
 # and the run's threshold for a scene whose prepare.json names none.
 DEFAULT_MIN_SCORE = 0.5
@@ -98,9 +97,6 @@ class ObjectsStage:
     inpainting: bool = True  # fit on inpainted occluder subsets
     eta: bool = True  # no-occlusion indicator in the masked L2
     edge_weight: float = 0.5  # chamfer term on mask edges
-    # how the occluder subset is chosen (recon.optimize.objects.best_fit): "loss", the
-    # paper's lowest L_occ-sil, or "iou", each fit's soft IoU with its own target
-    subset_rule: str = "loss"
 
 
 @dataclass
@@ -184,6 +180,15 @@ class DepthPriorExtra:
 
 
 @dataclass
+class IouSubsetExtra:
+    """Choose the occluder subset by each fit's soft IoU with its own target instead of the
+    paper's lowest L_occ-sil, which compares sums over different targets
+    (recon.optimize.objects.best_fit)."""
+
+    enabled: bool = False
+
+
+@dataclass
 class Extras:
     """What ours adds to the paper; each is switched here and ablated by its own file."""
 
@@ -193,6 +198,7 @@ class Extras:
     reprojection: ReprojectionExtra = field(default_factory=ReprojectionExtra)
     human_scale_prior: HumanScalePriorExtra = field(default_factory=HumanScalePriorExtra)
     depth_prior: DepthPriorExtra = field(default_factory=DepthPriorExtra)
+    iou_subset: IouSubsetExtra = field(default_factory=IouSubsetExtra)
 
 
 @dataclass
@@ -263,6 +269,7 @@ class AblationConfig:
     reprojection: bool = True
     human_scale_prior: bool = True
     depth_prior: bool = True
+    iou_subset: bool = True
 
 
 @dataclass
@@ -396,7 +403,6 @@ def validate(cfg: DictConfig) -> None:
     _check_range("method.objects.hypotheses", cfg.method.objects.hypotheses, 1)
     _check_range("method.objects.exemplars", cfg.method.objects.exemplars, 1)
     _check_range("method.objects.edge_weight", cfg.method.objects.edge_weight, 0.0)
-    _check_choice("method.objects.subset_rule", cfg.method.objects.subset_rule, SUBSET_RULES)
 
 
 def _check_extras(extras) -> None:

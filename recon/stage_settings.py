@@ -61,7 +61,7 @@ def stage_settings(cfg) -> StageSettings:
             lr_rotation=float(m.objects.lr), exemplars=int(m.objects.exemplars),
             resolution=int(m.objects.resolution), edge_weight=fit.edge_weight,
             use_eta=fit.eta, crop_expansion=float(cfg.render.crop_expansion),
-            seed=int(cfg.optim.seed), subset_rule=str(m.objects.subset_rule))
+            seed=int(cfg.optim.seed), subset_rule="iou" if on["iou_subset"] else "loss")
         search = on["depth_search"]
         joint = JointStageSettings(
             iterations=int(m.joint.iterations), lr_human=float(m.joint.lr),

@@ -12,7 +12,10 @@
 # - depth_prior: in the joint stage, sum_i ((log z_i - log z_i0) / sigma_i)^2, so the instance
 #   whose depth is least certain moves to fix an order or a collision: people sigma =
 #   people_sigma (a weak-perspective regressor's relative depth error), objects their
-#   category's relative size spread (a silhouette fixes size / depth, not either).
+#   category's relative size spread (a silhouette fixes size / depth, not either);
+# - iou_subset: the occluder subset whose fit has the best soft IoU with its own target wins,
+#   not the lowest L_occ-sil (which favours the plain mask: its eta ignores the hidden pixels,
+#   so it has less to fit); measured on synth-v2's tuning split (benchmarks/occlusion.py).
 defaults:
   - paper
   - _self_
@@ -43,3 +46,5 @@ extras:
     enabled: true
     weight: 5.0  # measured on a generated suite (recon-synth --seed 5 --count 8)
     people_sigma: 0.8  # 0.2, 0.4 and 0.8 measured on that suite; 0.8 best on every error
+  iou_subset:
+    enabled: true

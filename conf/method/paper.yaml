@@ -42,7 +42,6 @@ objects:
   inpainting: true
   eta: true
   edge_weight: 0.5
-  subset_rule: loss  # the paper's: the subset whose fit has the lowest L_occ-sil
 joint:
   enabled: true
   iterations: 150

@@ -1,0 +1,3 @@
+name: no_iou_subset
+group: extra
+iou_subset: false
