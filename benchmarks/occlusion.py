@@ -2,8 +2,9 @@
 
     python benchmarks/occlusion.py [--split tune|test] [--variants NAME ...] [--limit N]
 
-For each variant (a set of config overrides on ``method=independent``: people as the regressor
-placed them, objects as stage 2 fitted them), on synth-v2's split, prints per scene kind
+For each variant (a set of config overrides on ours' object stage alone — ``method=ours``
+with the human and joint stages off: people as the regressor placed them, objects as stage 2
+fitted them), on synth-v2's split, prints per scene kind
 (occluded, and all kinds) the objects' translation error, symmetric rotation error and
 surface error (m), the amodal IoU of the chosen target mask (the object's ground-truth mesh
 rendered alone), the share of objects whose chosen subset removed an occluder, and E_HO-depth.
@@ -64,7 +65,8 @@ def object_rows(outcome, inp) -> list[dict]:
 
 
 def run_variant(overrides: list[str], folders) -> dict[str, dict[str, list[float]]]:
-    cfg = compose_config(["method=independent", "tracker=none", *overrides])
+    cfg = compose_config(["method=ours", "method.humans.enabled=false",
+                          "method.joint.enabled=false", "tracker=none", *overrides])
     per_kind: dict[str, dict[str, list[float]]] = defaultdict(lambda: defaultdict(list))
     for folder in folders:
         inp = load_scene_input(folder)
