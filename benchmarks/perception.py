@@ -74,9 +74,10 @@ def compare_inpainters(split: str) -> None:
     root = ensure_suite("synth-v2", split)
     names = ("telea", "ns", "biharmonic", "exemplar")
     scores: dict[str, list[float]] = {"visible mask": [], **{n: [] for n in names}}
+    kinds: list[str] = []
     seconds: dict[str, list[float]] = {n: [] for n in names}
     segmenter = ColourKeySegmenter()
-    for folder in sorted(p for p in root.iterdir() if p.name.endswith("occluded")):
+    for folder in sorted(p for p in root.iterdir() if (p / "gt").is_dir()):
         inp = load_scene_input(folder)
         found = detect(inp, cfg)
         for obj in inp.gt.objects():
@@ -92,6 +93,7 @@ def compare_inpainters(split: str) -> None:
             if not occluders:
                 continue
             scores["visible mask"].append(_iou(found[k].mask, amodal))
+            kinds.append(inp.gt.meta["kind"])
             crop = square_crop_box(found[k].bbox, amodal.shape, 0.3)
             window = (slice(crop[1], crop[3]), slice(crop[0], crop[2]))
             hole = dilate_mask(union_masks([found[j].mask for j in occluders], amodal.shape),
@@ -103,13 +105,21 @@ def compare_inpainters(split: str) -> None:
                 match, _ = match_redetection(segmenter.detect(filled), obj.category,
                                              found[k].bbox, crop, amodal.shape)
                 scores[name].append(_iou(match.mask, amodal) if match is not None else 0.0)
-    n = len(scores["visible mask"])
-    print(f"amodal-mask IoU, synth-v2 {split} split, occluded kind, {n} occluded objects "
-          "(true occluders removed, colour-key re-detection)")
+    occluded = np.array([k == "occluded" for k in kinds])
+    print(f"amodal-mask IoU, synth-v2 {split} split: {len(kinds)} objects with occluders "
+          f"({occluded.sum()} in the occluded kind); true occluders removed, colour-key "
+          "re-detection; mean over all [occluded kind], paired bootstrap 95 % interval of the "
+          "difference from telea")
+    rng = np.random.default_rng(0)
+    base = np.array(scores["telea"])
     for name, values in scores.items():
+        v = np.array(values)
+        diffs = [np.mean((v - base)[rng.integers(0, len(v), len(v))]) for _ in range(2000)]
+        lo, hi = np.percentile(diffs, [2.5, 97.5])
         took = (f", {1e3 * statistics.median(seconds[name]):.0f} ms median per inpainting"
                 if name in seconds else "")
-        print(f"  {name:12s} IoU {np.mean(values):.3f} (min {np.min(values):.3f}){took}")
+        print(f"  {name:12s} IoU {v.mean():.3f} [{v[occluded].mean():.3f}] "
+              f"(diff {lo:+.3f}..{hi:+.3f}){took}")
 
 
 def _iou(a: np.ndarray, b: np.ndarray) -> float:
