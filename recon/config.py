@@ -176,7 +176,7 @@ class DepthPriorExtra:
 
     enabled: bool = False
     weight: float = 5.0
-    people_sigma: float = 0.8
+    people_sigma: float = 0.3
 
 
 @dataclass

@@ -90,7 +90,7 @@ def test_ours_is_the_paper_with_every_extra_switched_on():
     assert o.humans.weights["h_depth"] == 300.0
     assert o.joint.weights["reprojection"] == o.humans.weights["reprojection"] == 50.0
     assert o.humans.weights["scale_prior"] == 10.0
-    assert o.joint.weights["depth_prior"] == 5.0 and o.joint.people_depth_sigma == 0.8
+    assert o.joint.weights["depth_prior"] == 5.0 and o.joint.people_depth_sigma == 0.3
     assert p.joint.weights["depth_prior"] == 0.0
 
 

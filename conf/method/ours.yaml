@@ -45,6 +45,8 @@ extras:
   depth_prior:
     enabled: true
     weight: 5.0  # measured on a generated suite (recon-synth --seed 5 --count 8)
-    people_sigma: 0.8  # 0.2, 0.4 and 0.8 measured on that suite; 0.8 best on every error
+    # chosen on synth-v2's tuning split: 0.1 / 0.3 / 0.8 gave people's error 0.376 / 0.371 /
+    # 0.433 m, per-vertex 0.438 / 0.432 / 0.495 m (benchmarks/method_suite.py --suite .../tune)
+    people_sigma: 0.3
   iou_subset:
     enabled: true
