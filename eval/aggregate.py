@@ -160,9 +160,18 @@ def _data_root(config: dict) -> Path | None:
         return None
     root = _dig(config, "data.root")
     if root is None:
-        from recon.data.suite import suite_root
+        from omegaconf import OmegaConf
 
-        folder = suite_root(_dig(config, "cache.dir"))
+        from recon.data.suite import DEFAULT_SUITE, suite_root
+
+        cache_dir = _dig(config, "cache.dir")
+        if isinstance(cache_dir, str) and "${" in cache_dir:  # as saved: not yet resolved
+            cache_dir = OmegaConf.create({"v": cache_dir}).v
+        try:
+            folder = suite_root(_dig(config, "data.suite") or DEFAULT_SUITE,
+                                _dig(config, "data.split"), cache_dir)
+        except ReconError:
+            return None
         return folder if folder.is_dir() else None
     return Path(str(root)).expanduser()
 
