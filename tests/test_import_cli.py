@@ -72,7 +72,7 @@ def test_import_then_eval_scores_the_imported_people(photo):
     assert result.returncode == 0, result.stderr
     table = (photo / "sweep" / "report.md").read_text().split("## Table 1")[1]
     row = next(line for line in table.splitlines() if line.startswith("| romp / none"))
-    assert "| 100 (n=1) |" in row  # PCDR, as a row beside the other jobs
+    assert "| 100 |" in row  # PCDR, as a row beside the other jobs
 
 
 def test_bad_input_is_one_line_and_leaves_nothing(photo, tmp_path):

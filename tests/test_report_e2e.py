@@ -58,7 +58,7 @@ def test_aggregate_holds_every_row_of_every_job(sweep, tmp_path):
             assert (mine[key] == "") == (value == "")
             if value:
                 assert float(mine[key]) == pytest.approx(float(value))
-        assert {r["tau"] for r in rows if r["job"] == job.name} == {"0.3"}
+        assert {r["tau"] for r in rows if r["job"] == job.name} == {"0.0"}
 
 
 def test_report_of_a_real_sweep(sweep):
@@ -71,13 +71,13 @@ def test_report_of_a_real_sweep(sweep):
     full = folder / "ablation=full,data.limit=1,tracker=none"
     (scene,) = {s for s, _ in metrics_of(full)}
     table1 = text.split("## Table 1")[1].split("\n## ")[0]
-    (line,) = [ln for ln in table1.splitlines() if ln.startswith("| ours / full / τ=0.3 |")]
+    (line,) = [ln for ln in table1.splitlines() if ln.startswith("| ours / full / τ=0 |")]
     cells = [c.strip().strip("*") for c in line.strip().strip("|").split("|")]
     for column, metric in ((5, "PCDR"), (6, "trans_err_m"), (9, "v2v_err_m")):
         value = metrics_of(full)[(scene, metric)]
         want = "n/a" if value == "" else f"{number(float(value))}"
         assert cells[column].split("**")[0].split(" ")[0] == want, metric
-    assert "| ours | 0.3 | no_depth |" in text and "AUTOMATIC" in text
+    assert "| ours | 0 | no_depth |" in text and "AUTOMATIC" in text
     links = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text)
     assert f"report_files/scene_{scene}.png" in links
     for link in links:

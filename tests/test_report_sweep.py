@@ -97,7 +97,7 @@ def test_table1_is_paired_with_n_over_the_common_scenes(report):
     assert n_row[1:] == [str(paired_n(folder, m)) for m in TABLE1]
     assert any(int(n) > 0 for n in n_row[1:])
     for method in METHODS:
-        assert table_row(part, f"{method} / full / τ=0.3")
+        assert table_row(part, f"{method} / full / τ=0")
     assert "no_depth" not in part  # ablations go to Table 3
 
 
@@ -185,4 +185,4 @@ def test_the_ablation_is_in_the_paper_block(report):
     _, _, text = report
     part = section(text, "## Table 3")
     paper = part.split("### Table 3a")[1].split("### Table 3b")[0]
-    assert "| ours | 0.3 | no_depth |" in paper and "proxy:ground-truth" in paper
+    assert "| ours | 0 | no_depth |" in paper and "proxy:ground-truth" in paper

@@ -22,8 +22,8 @@ ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = ROOT / "scripts" / "slurm-local.sh"
 BIN = Path(sys.executable).parent
 CODE_VERSION = "0.1.0+slurm-test"  # pinned: it also shows the environment reaches the jobs
-SWEEP = ["+experiment=smoke", "name=pair", "tracker=none", "ablation=full,no_collision"]
-JOBS = ["ablation=full,tracker=none", "ablation=no_collision,tracker=none"]
+SWEEP = ["+experiment=smoke", "name=pair", "tracker=none", "method=independent,ours"]
+JOBS = ["method=independent,tracker=none", "method=ours,tracker=none"]
 ON_SLURM = ["hydra/launcher=slurm", "hydra.launcher.partition=debug",
             "hydra.launcher.cpus_per_task=1", "hydra.launcher.mem_gb=1",
             "hydra.launcher.timeout_min=10"]
@@ -132,8 +132,8 @@ def test_a_sweep_on_slurm_runs_as_array_tasks_with_the_basic_launchers_metrics(s
         assert (slurm / name / "metrics.csv").read_text() == \
             (basic / name / "metrics.csv").read_text()
     assert len({slurm_id(slurm / name).split("_")[0] for name in JOBS}) == 1  # one array
-    ablations = [(slurm / name / "metrics.csv").read_text() for name in JOBS]
-    assert ablations[0] != ablations[1]  # the two jobs really differ
+    outcomes = [(slurm / name / "metrics.csv").read_text() for name in JOBS]
+    assert outcomes[0] != outcomes[1]  # the two jobs really differ
     assert any((sweeps["slurm"][0] / "cache").iterdir())  # RECON_CACHE_DIR reached the jobs
     log = done.stdout + done.stderr
     assert "Bypassing sacct error" not in log
