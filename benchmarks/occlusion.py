@@ -1,13 +1,17 @@
 """What the occlusion-aware object fit (inpainting, re-detection, subset choice, tau) changes.
 
-    python benchmarks/occlusion.py [--split tune|test] [--variants NAME ...] [--limit N]
+    python benchmarks/occlusion.py [--split tune|test|test-occluded] [--variants NAME ...]
+                                   [--limit N] [--whole]
 
 For each variant (a set of config overrides on ours' object stage alone — ``method=ours``
 with the human and joint stages off: people as the regressor placed them, objects as stage 2
-fitted them), on synth-v2's split, prints per scene kind
-(occluded, and all kinds) the objects' translation error, symmetric rotation error and
+fitted them), on synth-v2's split (``test-occluded``: 24 held-out scenes of the occluded
+kind, for more than the test split's six), prints per scene kind (occluded, and all kinds)
+the objects' translation error, symmetric rotation error and
 surface error (m), the amodal IoU of the chosen target mask (the object's ground-truth mesh
 rendered alone), the share of objects whose chosen subset removed an occluder, and E_HO-depth.
+``--whole`` runs the whole method instead (human and joint stages too): the figures are
+then ours' final ones, the joint stage's depth order and contact acting on the fitted objects.
 Noise: each figure comes with a paired bootstrap 95 % interval of its difference from the
 first variant (scenes resampled), so a change inside it is noise.
 """
@@ -23,7 +27,7 @@ import torch
 
 from eval import metrics
 from recon.config import compose_config
-from recon.data.suite import ensure_suite
+from recon.data.suite import SUITES, ensure_suite
 from recon.harness.scenes import find_scenes
 from recon.pipeline import load_scene_input, reconstruct_scene
 from recon.render import render_meshes
@@ -64,9 +68,10 @@ def object_rows(outcome, inp) -> list[dict]:
     return rows
 
 
-def run_variant(overrides: list[str], folders) -> dict[str, dict[str, list[float]]]:
-    cfg = compose_config(["method=ours", "method.humans.enabled=false",
-                          "method.joint.enabled=false", "tracker=none", *overrides])
+def run_variant(overrides: list[str], folders, whole: bool = False
+                ) -> dict[str, dict[str, list[float]]]:
+    stages = [] if whole else ["method.humans.enabled=false", "method.joint.enabled=false"]
+    cfg = compose_config(["method=ours", *stages, "tracker=none", *overrides])
     per_kind: dict[str, dict[str, list[float]]] = defaultdict(lambda: defaultdict(list))
     for folder in folders:
         inp = load_scene_input(folder)
@@ -94,9 +99,11 @@ def _paired(a: list, b: list, rng) -> tuple[float, float, float, int]:
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--split", default="tune", choices=("tune", "test"))
+    p.add_argument("--split", default="tune", choices=tuple(SUITES["synth-v2"].splits))
     p.add_argument("--variants", nargs="+", default=list(VARIANTS), choices=list(VARIANTS))
     p.add_argument("--limit", type=int, default=None)
+    p.add_argument("--whole", action="store_true",
+                   help="run the whole method (human and joint stages too), not stage 2 alone")
     args = p.parse_args()
     torch.set_num_threads(1)
     root = ensure_suite("synth-v2", args.split)
@@ -104,12 +111,14 @@ def main() -> None:
     results = {}
     for name in args.variants:
         t0 = time.perf_counter()
-        results[name] = run_variant(VARIANTS[name], folders)
+        results[name] = run_variant(VARIANTS[name], folders, args.whole)
         print(f"{name}: {time.perf_counter() - t0:.0f} s", flush=True)
     rng = np.random.default_rng(0)
     first = args.variants[0]
-    for kind in ("occluded", "all"):
-        print(f"\nsynth-v2 {args.split}, kind {kind}; mean [95 % interval of the paired "
+    kinds = ("occluded",) if args.split == "test-occluded" else ("occluded", "all")
+    for kind in kinds:
+        scope = "whole method" if args.whole else "object stage alone"
+        print(f"\nsynth-v2 {args.split}, kind {kind}, {scope}; mean [95 % interval of the paired "
               f"difference from {first}] (n scenes)")
         print("| variant | " + " | ".join(KEYS) + " |")
         print("|---" * (len(KEYS) + 1) + "|")

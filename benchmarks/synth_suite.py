@@ -1,8 +1,9 @@
 """Generate a built-in suite and measure what its initialisation gets wrong.
 
-    python benchmarks/synth_suite.py [--suite synth-v2|synth-v1] [--out DIR]
+    python benchmarks/synth_suite.py [--suite synth-v2|synth-v1] [--splits NAME ...] [--out DIR]
 
-Generates every split of the suite (synth-v2: tune and test, 48 scenes), prints the
+Generates the suite's splits (default every one; synth-v2: tune and test, 48 scenes, plus
+test-occluded, 24), prints the
 generation time and peak memory, then, at initialisation — every person placed
 from the simulated regressor output (depth f / sigma), objects at their true pose — the
 share of candidate human-human and human-object pairs that interpenetrate (deeper than
@@ -49,6 +50,8 @@ def initial_scene(folder: Path, model) -> Scene:
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--suite", choices=tuple(SUITES), default=DEFAULT_SUITE)
+    p.add_argument("--splits", nargs="+", default=None,
+                   help="the splits to generate (default: every split of the suite)")
     p.add_argument("--out", type=Path, default=None)
     args = p.parse_args()
     torch.set_num_threads(1)
@@ -58,11 +61,16 @@ def main() -> None:
     library = load_library()
     start = time.perf_counter()
     folders = []
-    for name, split in spec.splits.items():
-        folders += generate_suite(out / name, split.seed, split.count, None, model, library,
-                                  version=spec.version)
+    chosen = args.splits or list(spec.splits)
+    unknown = [n for n in chosen if n not in spec.splits]
+    if unknown:
+        p.error(f"--splits {' '.join(unknown)}: {args.suite} has {', '.join(spec.splits)}")
+    for name in chosen:
+        split = spec.splits[name]
+        folders += generate_suite(out / name, split.seed, split.count, split.kind, model,
+                                  library, version=spec.version)
     took = time.perf_counter() - start
-    print(f"generated {len(folders)} scenes of {args.suite} ({', '.join(spec.splits)}) into "
+    print(f"generated {len(folders)} scenes of {args.suite} ({', '.join(chosen)}) into "
           f"{out} in {took:.1f} s ({took / len(folders):.2f} s per scene, 1 torch thread)")
     print(f"peak RSS after generation "
           f"{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")

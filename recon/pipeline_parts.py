@@ -17,7 +17,8 @@ from recon.optimize.objects import (
     Candidate,
     FitResult,
     ObjectStageSettings,
-    best_fit,
+    choose_fit,
+    fit_candidates,
     object_fit,
 )
 from recon.optimize.phosa_objects import PhosaObjectSettings, phosa_fit
@@ -172,25 +173,35 @@ def _candidates(inp, detections, k, settings: StageSettings, cache, tracker) -> 
                                   [det.category])
         if sub.ok:
             eta = sub.eta if settings.objects.use_eta else None
-            out.append(Candidate(sub.subset, sub.refined_mask, eta))
+            out.append(Candidate(sub.subset, sub.refined_mask, eta, index=n))
         else:
             log.info("%s: object %d subset %s skipped: %s", inp.name, k, sub.subset,
                      sub.skip_reason)
+            if tracker is not None:
+                tracker.log_text(f"objects/obj{k}/subset_{n}/fit",
+                                 f"subset {list(sub.subset)} skipped: {sub.skip_reason}",
+                                 static=True)
     return out
 
 
-def _cached_best_fit(det, exemplars, candidates: list[Candidate], camera, scale_mean: float,
-                     settings: ObjectStageSettings, record: StageRecord,
-                     cache: DiskCache | None, device) -> FitResult:
-    """Stage 2's result for one object, shared through the disk cache by every job whose
-    inputs and object-stage settings are the same (e.g. ablations of the later stages)."""
+def _cached_fits(det, exemplars, candidates: list[Candidate], camera, scale_mean: float,
+                 settings: ObjectStageSettings, record: StageRecord,
+                 cache: DiskCache | None, device) -> tuple[list[FitResult], int]:
+    """Stage 2 for one object: every candidate's fit and the index of the one chosen by the
+    subset rule; shared through the disk cache by every job whose inputs and object-stage
+    settings are the same (e.g. ablations of the later stages)."""
     def compute() -> dict[str, np.ndarray]:
-        r = best_fit(det.category, exemplars, candidates, det.mask, camera, scale_mean,
-                     settings, record, device)
-        index = next(i for i, c in enumerate(candidates) if c is r.candidate)
-        return {"exemplar": np.array(r.exemplar), "candidate": np.array(index),
-                "rotation": r.rotation.cpu().numpy(), "uvl": r.uvl.cpu().numpy(),
-                "log_s": np.array(r.log_s), "loss": np.array(r.loss)}
+        fits = fit_candidates(det.category, exemplars, candidates, det.mask, camera,
+                              scale_mean, settings, record, device)
+        chosen = choose_fit(fits, settings.subset_rule)
+        return {"candidate": np.array([candidates.index(f.candidate) for f in fits]),
+                "exemplar": np.array([f.exemplar for f in fits]),
+                "rotation": np.stack([f.rotation.cpu().numpy() for f in fits]),
+                "uvl": np.stack([f.uvl.cpu().numpy() for f in fits]),
+                "log_s": np.array([f.log_s for f in fits]),
+                "loss": np.array([f.loss for f in fits]),
+                "iou": np.array([f.iou for f in fits]),
+                "chosen": np.array(next(i for i, f in enumerate(fits) if f is chosen))}
 
     if cache is None:
         data = compute()
@@ -202,11 +213,43 @@ def _cached_best_fit(det, exemplars, candidates: list[Candidate], camera, scale_
                  [e.name for e in exemplars], scale_mean]
         for c in candidates:
             parts += [list(c.subset), c.target, c.eta if c.eta is not None else "none"]
-        data = cache.get_or_compute("object_fit", content_key(*parts), compute)
-    return FitResult(str(data["exemplar"]), candidates[int(data["candidate"])],
-                     torch.as_tensor(data["rotation"], device=device),
-                     torch.as_tensor(data["uvl"], device=device), float(data["log_s"]),
-                     float(data["loss"]))
+        hits = cache.hits
+        data = cache.get_or_compute("object_fits", content_key(*parts), compute)
+        if cache.hits > hits:
+            record.meta["cached_fits"] = record.meta.get("cached_fits", 0) + 1
+    fits = [FitResult(str(data["exemplar"][i]), candidates[int(data["candidate"][i])],
+                      torch.as_tensor(data["rotation"][i], device=device),
+                      torch.as_tensor(data["uvl"][i], device=device), float(data["log_s"][i]),
+                      float(data["loss"][i]), float(data["iou"][i]))
+            for i in range(len(data["loss"]))]
+    return fits, int(data["chosen"])
+
+
+def _log_fits(tracker, k: int, category: str, fits: list[FitResult], chosen: int, library,
+              camera, scale_mean: float, rule: str, device) -> None:
+    """Every candidate's fitted pose (a mesh under ``subsets/obj<k>/subset_<n>``), its score
+    and whether it won, as recording annotations."""
+    for i, f in enumerate(fits):
+        n = f.candidate.index
+        won = i == chosen
+        fit = object_fit(f"obj{k}", category, library.get(f.exemplar), f, f.candidate.target,
+                         camera, scale_mean, 1.0, device)
+        with torch.no_grad():
+            tracker.log_static_mesh(f"subsets/obj{k}/subset_{n}", fit.world().cpu().numpy(),
+                                    fit.faces.cpu().numpy(),
+                                    CHOSEN_RGBA if won else CANDIDATE_RGBA)
+        tracker.log_text(f"objects/obj{k}/subset_{n}/fit",
+                         f"subset {list(f.candidate.subset)}: exemplar {f.exemplar}, "
+                         f"L_occ-sil {f.loss:.4g}, soft IoU {f.iou:.3f}"
+                         + (f" - chosen (rule '{rule}')" if won else ""), static=True)
+    winner = fits[chosen]
+    tracker.log_text(f"objects/obj{k}/chosen_subset",
+                     f"obj{k}: subset_{winner.candidate.index} {list(winner.candidate.subset)} "
+                     f"won by rule '{rule}' among {len(fits)} fitted candidates", static=True)
+
+
+CHOSEN_RGBA = (230, 160, 40, 200)
+CANDIDATE_RGBA = (120, 120, 200, 70)
 
 
 def _cached_phosa_fit(detections, k, exemplar, camera, scale_mean: float,
@@ -263,9 +306,13 @@ def fit_objects(inp, detections, library, settings: StageSettings, cache, device
                 raise ReconError(f"{inp.name}: object {k} ({det.category}) has no usable "
                                  "target mask")
             exemplars = library.exemplars(det.category)[: settings.objects.exemplars]
-            result = _cached_best_fit(det, exemplars, candidates, inp.camera,
-                                      float(prior.mean), settings.objects, record, cache,
-                                      device)
+            tried, chosen = _cached_fits(det, exemplars, candidates, inp.camera,
+                                         float(prior.mean), settings.objects, record, cache,
+                                         device)
+            result = tried[chosen]
+            if tracker is not None:
+                _log_fits(tracker, k, det.category, tried, chosen, library, inp.camera,
+                          float(prior.mean), settings.objects.subset_rule, device)
         fit = object_fit(f"obj{k}", det.category, library.get(result.exemplar), result,
                          det.mask, inp.camera, float(prior.mean), float(prior.std), device)
         fits.append(fit)

@@ -153,7 +153,7 @@ def test_one_tau_no_plot_and_a_rerun_drops_stale_files(tmp_path):
     assert (sweep / "report_files" / "scene_s0.png").is_file()
     again = write_report(sweep, options=ReportOptions(pictures=0))
     text = again.path.read_text()
-    assert "Fewer than two τ values among the jobs with results (0.3): no τ plot." in text
+    assert "among the jobs with results (τ: 0.3): no τ plot." in text
     assert "No pictures" in text and not (sweep / "report_files" / "scene_s0.png").exists()
     assert "No job failed." in text
     assert load_sweep(sweep).problems == ()  # the report files are not taken for jobs
@@ -194,3 +194,21 @@ def test_a_job_without_status_json_still_reports_from_its_folders(tmp_path):
     links = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text)
     assert "my%20report_files/scene_s0.png" in links
     assert (tmp_path / "my report_files" / "scene_s0.png").is_file()
+
+
+def test_tau_sweep_lines_are_paired_over_their_common_scenes(built):
+    from eval.report.plots import tau_lines, tau_table
+
+    sweep, _, text = built
+    lines = tau_lines(load_sweep(sweep))
+    assert list(lines) == ["ours / full", "ours / no_depth"]
+    assert [j.tau for j in lines["ours / full"]] == [0.1, 0.3]
+    table = tau_table(load_sweep(sweep))
+    rows = {r.split("|")[3].strip(): r for r in table.splitlines() if "`" in r}
+    e_h_col = 4  # the first metric column after sweep, τ and job
+    assert rows[f"`{job_name('full', 0.1)}`"].split("|")[e_h_col].strip() == "22"
+    assert rows[f"`{job_name('full', 0.3)}`"].split("|")[e_h_col].strip() == "20"
+    # no_depth at 0.1 has two scenes: its line is paired over them (s0, s1), not all three
+    assert rows[f"`{job_name('no_depth', 0.3)}`"].split("|")[e_h_col].strip() == "45"
+    assert rows[f"`{job_name('no_depth', 0.1)}`"].split("|")[e_h_col].strip() == "3"
+    assert table.strip() in text

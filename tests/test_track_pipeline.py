@@ -85,6 +85,16 @@ def test_recording_has_ground_truth_init_ghost_and_per_stage_meshes(jobs, name):
         assert f"/world/{group}/{instance}" in found  # the live mesh beside it
         if group == "objects":
             assert f"/annotations/objects/{instance}" in found  # its occluder subset
+            # every candidate's fitted pose and score, and the winner: also when cached
+            assert f"/annotations/objects/{instance}/chosen_subset" in found
+            fits = sorted(e for e in found if e.startswith(f"/world/subsets/{instance}/"))
+            assert f"/world/subsets/{instance}/subset_0" in fits
+            for entity in fits:
+                n = entity.rsplit("/", 1)[-1]
+                assert found[entity]["static"] >= 1
+                assert f"/annotations/objects/{instance}/{n}/fit" in found
+                if n != "subset_0":
+                    assert f"/objects/{instance}/{n}/inpainted" in found
     for stage in STAGES:
         for group, instance in ids:
             if stage == "humans" and group == "objects":

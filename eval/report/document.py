@@ -138,13 +138,15 @@ def _tau_section(sweep: SweepTable, folder: Path, files: list[Path]) -> str:
     metrics = plots.tau_plot(sweep, path)
     if metrics is None:
         taus = ", ".join(f"{t:g}" for t in plots.tau_values(sweep)) or "none"
-        return ("## τ sweep\n\nFewer than two τ values among the jobs with results "
-                f"({taus}): no τ plot.\n")
+        return ("## τ sweep\n\nNo method / ablation has jobs at two τ values or more among "
+                f"the jobs with results (τ: {taus}): no τ plot.\n")
     files.append(path)
     return (f"## τ sweep\n\n![metrics against τ]({_link(path, folder.parent)})\n\n"
-            "Mean over scenes ± half the bootstrap 95 % interval, per method / ablation; "
-            "metrics "
-            f"without any value are not drawn (plotted: {', '.join(metrics)}).\n")
+            "Per method / ablation swept over τ (where several jobs share a τ, the one with "
+            "the most scenes), the mean over the scenes every job of the sweep can be scored "
+            "on (n) ± half the bootstrap 95 % interval; metrics "
+            f"without any value are not drawn (plotted: {', '.join(metrics)}).\n\n"
+            + plots.tau_table(sweep))
 
 
 def _loss_section(job: Job | None, folder: Path, files: list[Path],

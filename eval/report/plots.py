@@ -17,7 +17,7 @@ from matplotlib.figure import Figure
 
 from eval.aggregate import Job, SweepTable
 from eval.report.stats import summarise
-from eval.report.tables import TABLE_METRICS, UNITS, metric_values, usable_jobs
+from eval.report.tables import TABLE_METRICS, UNITS, bounds, paired, usable_jobs
 from recon.harness.layout import JobLayout
 
 
@@ -30,20 +30,42 @@ def tau_values(sweep: SweepTable) -> list[float]:
     return sorted({j.tau for j in usable_jobs(sweep) if j.tau is not None})
 
 
-def tau_plot(sweep: SweepTable, path: Path) -> list[str] | None:
-    """Mean (± t 95 % CI) of each metric against τ, one line per method/ablation; the
-    metrics plotted, or None when fewer than two τ values exist."""
-    if len(tau_values(sweep)) < 2:
-        return None
-    series: dict[str, dict[str, list[tuple[float, float, float]]]] = {}
+def tau_lines(sweep: SweepTable) -> dict[str, list[Job]]:
+    """The τ sweeps among the usable jobs: per ``method / ablation``, one job per τ (where
+    several share a τ, the one with the most scored scenes: the sweep, not a smaller table
+    job), kept when it has at least two τ values; each line's jobs sorted by τ."""
+    by_line: dict[str, dict[float, Job]] = {}
     for job in usable_jobs(sweep):
         if job.tau is None:
             continue
+        line = by_line.setdefault(f"{job.method} / {job.ablation}", {})
+        held = line.get(job.tau)
+        if held is None or _scene_count(sweep, job) > _scene_count(sweep, held):
+            line[job.tau] = job
+    return {name: [jobs[t] for t in sorted(jobs)] for name, jobs in sorted(by_line.items())
+            if len(jobs) >= 2}
+
+
+def _scene_count(sweep: SweepTable, job: Job) -> int:
+    return int(sweep.table.loc[sweep.table["job"] == job.name, "scene"].nunique())
+
+
+def tau_plot(sweep: SweepTable, path: Path) -> list[str] | None:
+    """Mean (± half the bootstrap 95 % interval) of each metric against τ, one line per τ
+    sweep (`tau_lines`), each over the scenes every job of its line can be scored on; the
+    metrics plotted, or None when no line has two τ values."""
+    lines = tau_lines(sweep)
+    if not lines:
+        return None
+    series: dict[str, dict[str, list[tuple[float, float, float]]]] = {}
+    for name, jobs in lines.items():
         for metric in TABLE_METRICS:
-            s = summarise(metric_values(sweep, job.name, metric))
-            if s.available:
-                line = series.setdefault(metric, {}).setdefault(
-                    f"{job.method} / {job.ablation}", [])
+            scenes, values = paired(sweep, jobs, metric)
+            if len(scenes) == 0:
+                continue
+            line = series.setdefault(metric, {}).setdefault(f"{name} (n={len(scenes)})", [])
+            for job in jobs:
+                s = summarise(values[job.name], bounds(metric))
                 line.append((job.tau, s.mean, 0.0 if np.isnan(s.half_width) else s.half_width))
     metrics = [m for m in TABLE_METRICS if m in series]
     if not metrics:
@@ -54,7 +76,6 @@ def tau_plot(sweep: SweepTable, path: Path) -> list[str] | None:
     axes = fig.subplots(rows, cols, squeeze=False)
     for ax, metric in zip(axes.flat, metrics, strict=False):
         for name, points in sorted(series[metric].items()):
-            points.sort()
             x, y, err = (np.array(v) for v in zip(*points, strict=True))
             ax.errorbar(x, y, yerr=err, marker="o", capsize=3, label=name)
         ax.set_title(metric)
@@ -67,6 +88,30 @@ def tau_plot(sweep: SweepTable, path: Path) -> list[str] | None:
     fig.tight_layout()
     save_figure(fig, path)
     return metrics
+
+
+def tau_table(sweep: SweepTable) -> str:
+    """The τ sweeps as a markdown table: per line and τ, each metric's mean over the scenes
+    every job of the line can be scored on (n per metric in the header row of the line)."""
+    lines = tau_lines(sweep)
+    metrics = list(TABLE_METRICS)
+    head = ["| sweep | τ | job | " + " | ".join(metrics) + " |",
+            "|---|---:|---|" + "---:|" * len(metrics)]
+    body = []
+    for name, jobs in lines.items():
+        cells: dict[str, dict[str, str]] = {j.name: {} for j in jobs}
+        counts = []
+        for metric in metrics:
+            scenes, values = paired(sweep, jobs, metric)
+            counts.append(f"n={len(scenes)}" if scenes else "n/a")
+            for job in jobs:
+                v = values[job.name]
+                cells[job.name][metric] = f"{float(np.mean(v)):.3g}" if len(v) else "n/a"
+        body.append(f"| {name} | | (scenes per metric) | " + " | ".join(counts) + " |")
+        for job in jobs:
+            body.append(f"| | {job.tau:g} | `{job.name}` | "
+                        + " | ".join(cells[job.name][m] for m in metrics) + " |")
+    return "\n".join(head + body) + "\n"
 
 
 @dataclass(frozen=True)

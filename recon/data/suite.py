@@ -33,6 +33,7 @@ log = logging.getLogger(__name__)
 class Split:
     seed: int
     count: int
+    kind: str | None = None  # every scene of this kind; None cycles through the kinds
 
 
 @dataclass(frozen=True)
@@ -43,7 +44,8 @@ class SuiteSpec:
 
 
 SUITES = {
-    "synth-v2": SuiteSpec("v2", {"tune": Split(21, 24), "test": Split(22, 24)}),
+    "synth-v2": SuiteSpec("v2", {"tune": Split(21, 24), "test": Split(22, 24),
+                                 "test-occluded": Split(23, 24, "occluded")}),
     "synth-v1": SuiteSpec("v1", {"all": Split(1, 24)}, flat=True),
 }
 DEFAULT_SUITE = "synth-v2"
@@ -123,7 +125,7 @@ def ensure_suite(name: str = DEFAULT_SUITE, split: str | None = None,
             log.info("generating the built-in suite %s, split %s, into %s (first use only)",
                      name, split, root)
             part = spec.splits[split]
-            generate_suite(root, part.seed, part.count, None,
+            generate_suite(root, part.seed, part.count, part.kind,
                            load_body_model("anny", device=device), load_library(),
                            version=spec.version)
             (root / _DONE).write_text(generator_version() + "\n")

@@ -62,6 +62,7 @@ class Candidate:
     subset: tuple[int, ...]
     target: np.ndarray  # (H, W) bool
     eta: np.ndarray | None  # (H, W) bool, None = 1 everywhere
+    index: int = 0  # position among the occluder subsets tried (0: nothing removed)
 
 
 @dataclass(frozen=True)
@@ -213,6 +214,42 @@ def fit_candidate(v: Tensor, faces: Tensor, exemplar: str, extent: float, log_s:
     return FitResult(exemplar, cand, R[k], uvl[k].detach(), log_s, float(best[k]), iou)
 
 
+def fit_candidates(category: str, exemplars, candidates: list[Candidate],
+                   visible: np.ndarray, camera: Camera, scale_mean: float,
+                   settings: ObjectStageSettings, record: StageRecord, device
+                   ) -> list[FitResult]:
+    """Every candidate target's best fit over the exemplars (chosen among the exemplars by
+    ``settings.subset_rule``, as the candidates are), in the candidates' order; empty targets
+    are left out."""
+    log_s = math.log(scale_mean)
+    meshes = []
+    for ex in exemplars:
+        v = torch.tensor(np.asarray(ex.vertices), dtype=torch.float32, device=device)
+        faces = torch.tensor(np.asarray(ex.faces), dtype=torch.int64, device=device)
+        meshes.append((ex.name, v, faces, float(np.ptp(np.asarray(ex.vertices), axis=0).max())))
+    out = []
+    for cand in candidates:
+        if cand.target.sum() == 0:
+            continue
+        fits = [fit_candidate(v, faces, name, extent, log_s, cand, camera, visible, settings,
+                              record) for name, v, faces, extent in meshes]
+        out.append(choose_fit(fits, settings.subset_rule))
+    if not out:
+        raise ReconError(f"{category} object: every candidate target mask is empty")
+    return out
+
+
+def choose_fit(fits: list[FitResult], rule: str) -> FitResult:
+    """The winning candidate's fit by ``rule`` (see `best_fit`)."""
+    if rule not in SUBSET_RULES:
+        raise ReconError(f"subset_rule '{rule}': expected one of {', '.join(SUBSET_RULES)}")
+    best = fits[0]
+    for result in fits[1:]:
+        if _better(result, best, rule):
+            best = result
+    return best
+
+
 def best_fit(category: str, exemplars, candidates: list[Candidate], visible: np.ndarray,
              camera: Camera, scale_mean: float, settings: ObjectStageSettings,
              record: StageRecord, device) -> FitResult:
@@ -226,22 +263,9 @@ def best_fit(category: str, exemplars, candidates: list[Candidate], visible: np.
     for its size, and a fit that explains its target well wins whatever the target's area.
     Measured against the paper's rule on synth-v2's occluded kind: ``benchmarks/occlusion.py``.
     """
-    best: FitResult | None = None
-    log_s = math.log(scale_mean)
-    for ex in exemplars:
-        v = torch.tensor(np.asarray(ex.vertices), dtype=torch.float32, device=device)
-        faces = torch.tensor(np.asarray(ex.faces), dtype=torch.int64, device=device)
-        extent = float(np.ptp(np.asarray(ex.vertices), axis=0).max())
-        for cand in candidates:
-            if cand.target.sum() == 0:
-                continue
-            result = fit_candidate(v, faces, ex.name, extent, log_s, cand, camera, visible,
-                                   settings, record)
-            if best is None or _better(result, best, settings.subset_rule):
-                best = result
-    if best is None:
-        raise ReconError(f"{category} object: every candidate target mask is empty")
-    return best
+    return choose_fit(fit_candidates(category, exemplars, candidates, visible, camera,
+                                     scale_mean, settings, record, device),
+                      settings.subset_rule)
 
 
 def _better(a: FitResult, b: FitResult, rule: str) -> bool:
