@@ -9,7 +9,15 @@ fitted them), on synth-v2's split (``test-occluded``: 24 held-out scenes of the 
 kind, for more than the test split's six), prints per scene kind (occluded, and all kinds)
 the objects' translation error, symmetric rotation error and
 surface error (m), the amodal IoU of the chosen target mask (the object's ground-truth mesh
-rendered alone), the share of objects whose chosen subset removed an occluder, and E_HO-depth.
+rendered alone), the share of objects whose chosen subset removed an occluder, E_HO-depth
+(depth order judged on the detected masks) and PCDR_HO (human-object depth order judged
+against the ground truth: the verdict where the two disagree).
+``--oracle`` measures instead what bounds the objects' translation error: each object fitted
+(ours' stage 2, one exemplar at a time) to its visible mask with η (what ``no_inpaint``
+fits), to its true amodal mask (what a perfect inpainter and re-detector would give), and to
+each of them at the object's true size (ground truth the method never has) — the objects'
+centroid error and signed depth error per target.
+
 ``--whole`` runs the whole method instead (human and joint stages too): the figures are
 then ours' final ones, the joint stage's depth order and contact acting on the fitted objects.
 Noise: each figure comes with a paired bootstrap 95 % interval of its difference from the
@@ -43,7 +51,7 @@ VARIANTS = {
     "tau=0.3": ["occlusion.iou_threshold=0.3"],
 }
 KEYS = ("trans_err_O_m", "rot_err_sym_deg", "surf_err_O_m", "amodal_iou", "removed",
-        "E_HO-depth")
+        "E_HO-depth", "PCDR_HO")
 
 
 def amodal_mask(inst, camera) -> np.ndarray:
@@ -79,13 +87,99 @@ def run_variant(overrides: list[str], folders, whole: bool = False
         scores = metrics.score_scene(out.result, gt=inp.gt)
         objs = object_rows(out, inp)
         scene = {k: scores.get(k) for k in ("trans_err_O_m", "rot_err_sym_deg",
-                                            "surf_err_O_m", "E_HO-depth")}
+                                            "surf_err_O_m", "E_HO-depth", "PCDR_HO")}
         for key in ("amodal_iou", "removed"):
             scene[key] = float(np.mean([o[key] for o in objs])) if objs else None
         for kind in (inp.gt.meta["kind"], "all"):
             for key, value in scene.items():
                 per_kind[kind][key].append(value)
     return per_kind
+
+
+ORACLE_TARGETS = ("visible + eta", "true amodal", "visible + eta, true size",
+                  "true amodal, true size")
+
+
+def oracle_rows(folders) -> dict[str, list[dict]]:
+    """Per target of ORACLE_TARGETS, per object: centroid error (m), signed relative depth
+    error and the fitted silhouette's IoU with the amodal mask."""
+    from eval.metrics.ground_truth import surface_centroid
+    from recon.objects import load_library
+    from recon.optimize.common import StageRecord
+    from recon.optimize.objects import Candidate, choose_fit, fit_candidates, object_fit
+    from recon.perception.masks import no_occlusion_indicator
+    from recon.pipeline_parts import detect
+    from recon.stage_settings import stage_settings
+
+    cfg = compose_config(["method=ours", "tracker=none"])
+    settings = stage_settings(cfg).objects
+    library = load_library()
+    out: dict[str, list[dict]] = {t: [] for t in ORACLE_TARGETS}
+    for folder in folders:
+        inp = load_scene_input(folder)
+        found = detect(inp, cfg)
+        for k, det in enumerate(found):
+            if det.category == "person" or det.category not in library.categories:
+                continue
+            gt = max(inp.gt.objects(), key=lambda g: (g.mask & det.mask).sum(), default=None)
+            if gt is None or not (gt.mask & det.mask).any():
+                continue
+            amodal = amodal_mask(gt, inp.camera)
+            others = np.zeros_like(det.mask)
+            for j, d in enumerate(found):
+                if j != k:
+                    others |= d.mask
+            visible = Candidate((), det.mask, no_occlusion_indicator(det.mask, others))
+            full = Candidate((), amodal, None)
+            gt_extent = _longest_dimension(gt)
+            gt_centre = surface_centroid(gt.vertices, gt.faces)
+            exemplars = library.exemplars(det.category)[: settings.exemplars]
+            for name in ORACLE_TARGETS:
+                cand = full if "amodal" in name else visible
+                fits = []
+                for ex in exemplars:
+                    extent = float(np.ptp(np.asarray(ex.vertices), axis=0).max())
+                    scale = (gt_extent / extent if "true size" in name
+                             else float(library.scale_prior(det.category).mean))
+                    fits += fit_candidates(det.category, [ex], [cand], det.mask, inp.camera,
+                                           scale, settings, StageRecord("oracle"), "cpu")
+                best = choose_fit(fits, settings.subset_rule)
+                fit = object_fit("o", det.category, library.get(best.exemplar), best,
+                                 det.mask, inp.camera, float(np.exp(best.log_s)), 1.0, "cpu")
+                with torch.no_grad():
+                    verts = fit.world().numpy()
+                centre = surface_centroid(verts, fit.faces.numpy())
+                sil = amodal_mask(type(gt)("o", "object", det.category, verts,
+                                           fit.faces.numpy()), inp.camera)
+                union = (sil | amodal).sum()
+                out[name].append({
+                    "trans": float(np.linalg.norm(centre - gt_centre)),
+                    "depth": float((centre[2] - gt_centre[2]) / gt_centre[2]),
+                    "sil_iou": float((sil & amodal).sum() / union) if union else 0.0})
+    return out
+
+
+def _longest_dimension(inst) -> float:
+    """The longest bounding-box dimension of a ground-truth object in its own frame (its
+    meta rotation and translation undone), as the library measures its exemplars."""
+    v = np.asarray(inst.vertices, np.float64)
+    if "rotation" in inst.meta and "translation" in inst.meta:
+        v = (v - np.asarray(inst.meta["translation"])) @ np.asarray(inst.meta["rotation"])
+    return float(np.ptp(v, axis=0).max())
+
+
+def print_oracle(split: str, rows: dict[str, list[dict]]) -> None:
+    n = len(rows[ORACLE_TARGETS[0]])
+    print(f"\nsynth-v2 {split}: what bounds the objects' translation ({n} objects; stage 2 "
+          "fitted to each target)")
+    print("| target | centroid m | signed depth error % | abs depth error % | "
+          "fitted silhouette amodal IoU |")
+    print("|---|---|---|---|---|")
+    for name in ORACLE_TARGETS:
+        r = rows[name]
+        depth = np.array([x["depth"] for x in r])
+        print(f"| {name} | {np.mean([x['trans'] for x in r]):.3f} | {100 * depth.mean():+.1f} | "
+              f"{100 * np.abs(depth).mean():.1f} | {np.mean([x['sil_iou'] for x in r]):.3f} |")
 
 
 def _paired(a: list, b: list, rng) -> tuple[float, float, float, int]:
@@ -102,12 +196,18 @@ def main() -> None:
     p.add_argument("--split", default="tune", choices=tuple(SUITES["synth-v2"].splits))
     p.add_argument("--variants", nargs="+", default=list(VARIANTS), choices=list(VARIANTS))
     p.add_argument("--limit", type=int, default=None)
+    p.add_argument("--oracle", action="store_true",
+                   help="fit each object to its visible and its true amodal mask, at the "
+                        "prior's and at the true size, instead of the variants")
     p.add_argument("--whole", action="store_true",
                    help="run the whole method (human and joint stages too), not stage 2 alone")
     args = p.parse_args()
     torch.set_num_threads(1)
     root = ensure_suite("synth-v2", args.split)
     folders = find_scenes(compose_config([f"data.root={root}"]))[: args.limit]
+    if args.oracle:
+        print_oracle(args.split, oracle_rows(folders))
+        return
     results = {}
     for name in args.variants:
         t0 = time.perf_counter()
