@@ -58,12 +58,14 @@ def tau_plot(sweep: SweepTable, path: Path) -> list[str] | None:
     if not lines:
         return None
     series: dict[str, dict[str, list[tuple[float, float, float]]]] = {}
+    counts: dict[str, list[str]] = {}
     for name, jobs in lines.items():
         for metric in TABLE_METRICS:
             scenes, values = paired(sweep, jobs, metric)
             if len(scenes) == 0:
                 continue
-            line = series.setdefault(metric, {}).setdefault(f"{name} (n={len(scenes)})", [])
+            counts.setdefault(metric, []).append(str(len(scenes)))
+            line = series.setdefault(metric, {}).setdefault(name, [])
             for job in jobs:
                 s = summarise(values[job.name], bounds(metric))
                 line.append((job.tau, s.mean, 0.0 if np.isnan(s.half_width) else s.half_width))
@@ -78,7 +80,7 @@ def tau_plot(sweep: SweepTable, path: Path) -> list[str] | None:
         for name, points in sorted(series[metric].items()):
             x, y, err = (np.array(v) for v in zip(*points, strict=True))
             ax.errorbar(x, y, yerr=err, marker="o", capsize=3, label=name)
-        ax.set_title(metric)
+        ax.set_title(f"{metric} (n={'/'.join(counts[metric])})")
         ax.set_xlabel("τ (occlusion.iou_threshold)")
         ax.set_ylabel(UNITS.get(metric, ""))
         ax.grid(alpha=0.3)
