@@ -72,7 +72,7 @@ def test_pose_search_fits_a_rendered_mask():
     faces = torch.tensor(np.asarray(ex.faces))
     with torch.no_grad():
         mask = render_meshes([world], faces, CAM, with_depth=False).coverage[0].numpy()
-    settings = dataclasses.replace(_phosa().objects, hypotheses=240, batch=120, iterations=25,
+    settings = dataclasses.replace(_phosa().objects, hypotheses=480, batch=120, iterations=25,
                                    lr=0.01)
     result = phosa_fit(ex, mask, np.zeros_like(mask), CAM, 1.0, settings,
                        StageRecord("objects"), "cpu")
@@ -83,7 +83,9 @@ def test_pose_search_fits_a_rendered_mask():
         fit = torch.tensor(np.asarray(ex.vertices), dtype=torch.float32) @ result.rotation.T + t
         sil = render_meshes([fit], faces, CAM, with_depth=False).coverage[0].numpy()
     iou = (sil & mask).sum() / (sil | mask).sum()
-    assert iou > 0.5, iou  # 240 random rotations, not 2000: a coarse but right fit
+    # 480 random rotations, not 2000: a coarse but right fit (0.60 here; with 240 the best
+    # hypothesis lands within rounding of 0.5, which differs between CPUs)
+    assert iou > 0.5, iou
 
 
 def test_depth_pairs_take_the_object_rows_and_the_person_row():
