@@ -226,14 +226,14 @@ def _cached_fits(det, exemplars, candidates: list[Candidate], camera, scale_mean
 
 
 def _log_fits(tracker, k: int, category: str, fits: list[FitResult], chosen: int, library,
-              camera, scale_mean: float, rule: str, device) -> None:
+              camera, scale_mean: float, scale_std: float, rule: str, device) -> None:
     """Every candidate's fitted pose (a mesh under ``subsets/obj<k>/subset_<n>``), its score
     and whether it won, as recording annotations."""
     for i, f in enumerate(fits):
         n = f.candidate.index
         won = i == chosen
         fit = object_fit(f"obj{k}", category, library.get(f.exemplar), f, f.candidate.target,
-                         camera, scale_mean, 1.0, device)
+                         camera, scale_mean, scale_std, device)
         with torch.no_grad():
             tracker.log_static_mesh(f"subsets/obj{k}/subset_{n}", fit.world().cpu().numpy(),
                                     fit.faces.cpu().numpy(),
@@ -312,7 +312,8 @@ def fit_objects(inp, detections, library, settings: StageSettings, cache, device
             result = tried[chosen]
             if tracker is not None:
                 _log_fits(tracker, k, det.category, tried, chosen, library, inp.camera,
-                          float(prior.mean), settings.objects.subset_rule, device)
+                          float(prior.mean), float(prior.std), settings.objects.subset_rule,
+                          device)
         fit = object_fit(f"obj{k}", det.category, library.get(result.exemplar), result,
                          det.mask, inp.camera, float(prior.mean), float(prior.std), device)
         fits.append(fit)

@@ -74,6 +74,7 @@ def test_recording_has_ground_truth_init_ghost_and_per_stage_meshes(jobs, name):
     meta = stage_meta(out[name], scene)
     assert bool(meta["joint"].get("cached")) == (name == "again")
     assert bool(meta["humans"].get("cached")) == (name == "again")
+    assert bool(meta["objects"].get("cached_fits")) == (name == "again")  # all candidates kept
     for group, instance in gt_ids(out[name].parent, scene):
         assert found[f"/world/ground_truth/{group}/{instance}"]["static"] >= 1
     result = json.loads((out[name] / "scenes" / scene / "init" / "scene.json").read_text())

@@ -50,18 +50,25 @@ def _scene_count(sweep: SweepTable, job: Job) -> int:
     return int(sweep.table.loc[sweep.table["job"] == job.name, "scene"].nunique())
 
 
+def tau_sweep_values(sweep: SweepTable
+                     ) -> dict[str, dict[str, tuple[list[Job], list[str], dict[str, np.ndarray]]]]:
+    """Per τ line (`tau_lines`) and metric: the line's jobs, the scenes every one of them
+    can be scored on, and each job's values there."""
+    return {name: {metric: (jobs, *paired(sweep, jobs, metric)) for metric in TABLE_METRICS}
+            for name, jobs in tau_lines(sweep).items()}
+
+
 def tau_plot(sweep: SweepTable, path: Path) -> list[str] | None:
     """Mean (± half the bootstrap 95 % interval) of each metric against τ, one line per τ
     sweep (`tau_lines`), each over the scenes every job of its line can be scored on; the
     metrics plotted, or None when no line has two τ values."""
-    lines = tau_lines(sweep)
+    lines = tau_sweep_values(sweep)
     if not lines:
         return None
     series: dict[str, dict[str, list[tuple[float, float, float]]]] = {}
     counts: dict[str, list[str]] = {}
-    for name, jobs in lines.items():
-        for metric in TABLE_METRICS:
-            scenes, values = paired(sweep, jobs, metric)
+    for name, by_metric in lines.items():
+        for metric, (jobs, scenes, values) in by_metric.items():
             if len(scenes) == 0:
                 continue
             counts.setdefault(metric, []).append(str(len(scenes)))
@@ -95,16 +102,16 @@ def tau_plot(sweep: SweepTable, path: Path) -> list[str] | None:
 def tau_table(sweep: SweepTable) -> str:
     """The τ sweeps as a markdown table: per line and τ, each metric's mean over the scenes
     every job of the line can be scored on (n per metric in the header row of the line)."""
-    lines = tau_lines(sweep)
     metrics = list(TABLE_METRICS)
     head = ["| sweep | τ | job | " + " | ".join(metrics) + " |",
             "|---|---:|---|" + "---:|" * len(metrics)]
     body = []
-    for name, jobs in lines.items():
+    for name, by_metric in tau_sweep_values(sweep).items():
+        jobs = by_metric[metrics[0]][0]
         cells: dict[str, dict[str, str]] = {j.name: {} for j in jobs}
         counts = []
         for metric in metrics:
-            scenes, values = paired(sweep, jobs, metric)
+            _, scenes, values = by_metric[metric]
             counts.append(f"n={len(scenes)}" if scenes else "n/a")
             for job in jobs:
                 v = values[job.name]
