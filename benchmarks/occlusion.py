@@ -1,6 +1,7 @@
 """What the occlusion-aware object fit (inpainting, re-detection, subset choice, tau) changes.
 
-    python benchmarks/occlusion.py [--split tune|test|test-occluded] [--variants NAME ...]
+    python benchmarks/occlusion.py [--split tune|test|tune-occluded|test-occluded]
+                                   [--variants NAME|KEY=VALUE[,KEY=VALUE] ...]
                                    [--limit N] [--whole]
 
 For each variant (a set of config overrides on ours' object stage alone — ``method=ours``
@@ -44,6 +45,7 @@ VARIANTS = {
     "full": [],
     "no_inpaint": ["ablation=no_inpaint"],
     "paper_rule": ["ablation=no_iou_subset"],
+    "no_occluder_order": ["ablation=no_occluder_order"],
     "tau=0": ["occlusion.iou_threshold=0.0"],
     "tau=0.05": ["occlusion.iou_threshold=0.05"],
     "tau=0.1": ["occlusion.iou_threshold=0.1"],
@@ -191,10 +193,21 @@ def _paired(a: list, b: list, rng) -> tuple[float, float, float, int]:
     return float(np.mean(y)), *np.percentile(diffs, [2.5, 97.5]), len(x)
 
 
+def _overrides(variant: str) -> list[str]:
+    if variant in VARIANTS:
+        return VARIANTS[variant]
+    if "=" not in variant:
+        raise SystemExit(f"--variants: '{variant}' is neither one of {', '.join(VARIANTS)} "
+                         "nor config overrides (key=value[,key=value])")
+    return variant.split(",")
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--split", default="tune", choices=tuple(SUITES["synth-v2"].splits))
-    p.add_argument("--variants", nargs="+", default=list(VARIANTS), choices=list(VARIANTS))
+    p.add_argument("--variants", nargs="+", default=list(VARIANTS), metavar="VARIANT",
+                   help=f"named ({', '.join(VARIANTS)}) or config overrides joined by "
+                        "commas (e.g. method.extras.occluder_order.margin=0.1)")
     p.add_argument("--limit", type=int, default=None)
     p.add_argument("--oracle", action="store_true",
                    help="fit each object to its visible and its true amodal mask, at the "
@@ -211,11 +224,11 @@ def main() -> None:
     results = {}
     for name in args.variants:
         t0 = time.perf_counter()
-        results[name] = run_variant(VARIANTS[name], folders, args.whole)
+        results[name] = run_variant(_overrides(name), folders, args.whole)
         print(f"{name}: {time.perf_counter() - t0:.0f} s", flush=True)
     rng = np.random.default_rng(0)
     first = args.variants[0]
-    kinds = ("occluded",) if args.split == "test-occluded" else ("occluded", "all")
+    kinds = ("occluded",) if SUITES["synth-v2"].splits[args.split].kind else ("occluded", "all")
     for kind in kinds:
         scope = "whole method" if args.whole else "object stage alone"
         print(f"\nsynth-v2 {args.split}, kind {kind}, {scope}; mean [95 % interval of the paired "

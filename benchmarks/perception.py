@@ -132,7 +132,8 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--compare", action="store_true",
                         help="score the inpainters on synth-v2's occluded kind instead")
-    parser.add_argument("--split", default="tune", choices=("tune", "test", "test-occluded"))
+    parser.add_argument("--split", default="tune",
+                        choices=("tune", "test", "tune-occluded", "test-occluded"))
     args = parser.parse_args()
     if args.compare:
         compare_inpainters(args.split)

@@ -46,11 +46,12 @@ METHODS = ("ours", "paper", "phosa", "independent")
 # (its second block); each ablation file says which block it belongs to (AblationConfig.group).
 PAPER_ABLATIONS = ("no_collision", "no_depth", "no_interaction", "no_occ_sil", "no_inpaint")
 EXTRA_ABLATIONS = ("no_depth_search", "no_pair_depth", "no_collision_ramp", "no_reprojection",
-                   "no_human_scale_prior", "no_depth_prior", "no_iou_subset")
+                   "no_human_scale_prior", "no_depth_prior", "no_iou_subset",
+                   "no_occluder_order")
 ABLATIONS = ("full", *PAPER_ABLATIONS, *EXTRA_ABLATIONS)
 ABLATION_GROUPS = ("none", "paper", "extra")
 EXTRAS = ("depth_search", "pair_depth", "collision_ramp", "reprojection", "human_scale_prior",
-          "depth_prior", "iou_subset")
+          "depth_prior", "iou_subset", "occluder_order")
 DETECTORS = ("colour_key", "coco")
 BODY_MODELS = ("anny", "smplx")
 INPAINTERS = ("telea", "ns", "biharmonic", "exemplar")
@@ -106,6 +107,7 @@ class AblationConfig:
     human_scale_prior: bool = True
     depth_prior: bool = True
     iou_subset: bool = True
+    occluder_order: bool = True
 
 
 @dataclass
@@ -253,6 +255,9 @@ def _check_extras(extras) -> None:
     _check_range("method.extras.depth_prior.weight", extras.depth_prior.weight, 0.0)
     _check_range("method.extras.depth_prior.people_sigma", extras.depth_prior.people_sigma,
                  1e-3)
+    _check_range("method.extras.occluder_order.margin", extras.occluder_order.margin, 0.0, 1.0)
+    _check_range("method.extras.occluder_order.quantile", extras.occluder_order.quantile,
+                 0.0, 1.0)
 
 
 def _check_ablation(ab) -> None:

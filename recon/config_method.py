@@ -126,6 +126,17 @@ class IouSubsetExtra:
 
 
 @dataclass
+class OccluderOrderExtra:
+    """Joint stage: an object whose chosen occluder subset removed people first slides back
+    along its viewing rays until it lies ``margin`` metres behind them where they overlap (at
+    the ``quantile`` of those pixels; recon.optimize.joint._push_behind_occluders)."""
+
+    enabled: bool = False
+    margin: float = 0.0
+    quantile: float = 0.9
+
+
+@dataclass
 class Extras:
     """What ours adds to the paper; each is switched here and ablated by its own file."""
 
@@ -136,6 +147,7 @@ class Extras:
     human_scale_prior: HumanScalePriorExtra = field(default_factory=HumanScalePriorExtra)
     depth_prior: DepthPriorExtra = field(default_factory=DepthPriorExtra)
     iou_subset: IouSubsetExtra = field(default_factory=IouSubsetExtra)
+    occluder_order: OccluderOrderExtra = field(default_factory=OccluderOrderExtra)
 
 
 @dataclass

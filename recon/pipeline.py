@@ -141,7 +141,7 @@ def reconstruct_scene(inp: SceneInput, cfg, tracker=None, cache: DiskCache | Non
 
     with Timer() as t_obj:
         objects, obj_record = fit_objects(inp, detections, library, settings, cache, device,
-                                          tracker)
+                                          tracker, people)
     obj_record.seconds = t_obj.seconds
     stages.append(obj_record)
     init = to_scene(inp, people, objects, model, stage="init", initial=True)
@@ -194,7 +194,7 @@ GROUND_TRUTH_RGBA = (120, 200, 90, 255)
 def _log_outcome(tracker, inp: SceneInput, init: Scene, stages: list[StageRecord]) -> None:
     """Ground-truth meshes, the initialisation ghost, and the choices made on the way: the
     occluder subset and exemplar each object was fitted to, stages served from the cache,
-    and the depth-search factors."""
+    the occluder-order push and the depth-search factors."""
     if tracker is None:
         return
     for inst in (inp.gt.instances if inp.gt is not None else []):
@@ -207,8 +207,11 @@ def _log_outcome(tracker, inp: SceneInput, init: Scene, stages: list[StageRecord
                                 GHOST_RGBA)
         if inst.kind != "human":
             subset = inst.meta.get("subset") or []
+            people = inst.meta.get("occluders") or []
             occluders = (f"occluder subset {sorted(subset)} inpainted away" if subset
                          else "no occluder removed (the detected mask as is)")
+            if people:
+                occluders += f" (seen through {', '.join(people)}: behind them)"
             tracker.log_text(f"objects/{inst.id}", f"{inst.id} ({inst.category}): fitted with "
                              f"{occluders}; exemplar {inst.meta.get('exemplar')}, fit loss "
                              f"{float(inst.meta.get('fit_loss', float('nan'))):.4g}", static=True)
@@ -218,6 +221,12 @@ def _log_outcome(tracker, inp: SceneInput, init: Scene, stages: list[StageRecord
             tracker.log_text(f"stages/{record.name}/cache", f"stage {record.name} served from "
                              f"the stage cache (computed in {meta.get('computed_seconds', 0):.3g}"
                              " s when it ran); its meshes are replayed", static=True)
+        if meta.get("occluder_push"):
+            pushed = ", ".join(f"{k} x{float(v):.3g}" for k, v in meta["occluder_push"].items())
+            tracker.log_text(f"stages/{record.name}/occluder_push",
+                             f"occluder order before stage {record.name}: objects slid back "
+                             f"behind the people they were seen through, depth factors "
+                             f"{pushed}", static=True)
         if meta.get("depth_search"):
             chosen = ", ".join(f"{k} x{float(v):.3g}" for k, v in meta["depth_search"].items())
             tracker.log_text(f"stages/{record.name}/depth_search",

@@ -109,7 +109,7 @@ def build_people(inp, detections, model, device) -> list[Person]:
             id=h.id, body_full=body.vertices[0], body_proxy=body.proxy_vertices[0],
             faces=model.faces, proxy_faces=model.proxy_faces, R0=R0, t0=t0,
             mask=None if k is None else detections[k].mask,
-            part_ids=dict(model.proxy_part_vertices)))
+            part_ids=dict(model.proxy_part_vertices), detection=k))
     return people
 
 
@@ -283,9 +283,11 @@ def _cached_phosa_fit(detections, k, exemplar, camera, scale_mean: float,
                      float(data["loss"]))
 
 
-def fit_objects(inp, detections, library, settings: StageSettings, cache, device, tracker
-                ) -> tuple[list[ObjectFit], StageRecord]:
-    """Stage 2 for every object detection whose category has exemplars."""
+def fit_objects(inp, detections, library, settings: StageSettings, cache, device, tracker,
+                people: list[Person] = ()) -> tuple[list[ObjectFit], StageRecord]:
+    """Stage 2 for every object detection whose category has exemplars; each fit names the
+    people (of ``people``) its chosen occluder subset removed (``ObjectFit.occluders``)."""
+    person_of = {p.detection: p.id for p in people if p.detection is not None}
     record = StageRecord("objects")
     fits = []
     for k, det in enumerate(detections):
@@ -316,6 +318,7 @@ def fit_objects(inp, detections, library, settings: StageSettings, cache, device
                           device)
         fit = object_fit(f"obj{k}", det.category, library.get(result.exemplar), result,
                          det.mask, inp.camera, float(prior.mean), float(prior.std), device)
+        fit.occluders = tuple(person_of[j] for j in fit.subset if j in person_of)
         fits.append(fit)
         if tracker is not None:
             with torch.no_grad():
@@ -344,6 +347,7 @@ def to_scene(inp, people: list[Person], objects: list[ObjectFit], model, stage: 
                 meta={"rotation": o.pose.rotation().cpu().tolist(),
                       "translation": o.pose.translation().cpu().tolist(),
                       "scale": float(o.pose.log_s.exp()), "exemplar": o.exemplar,
-                      "subset": list(o.subset), "fit_loss": o.loss}))
+                      "subset": list(o.subset), "occluders": list(o.occluders),
+                      "fit_loss": o.loss}))
     return Scene(inp.camera, instances, image=inp.image,
                  meta={"stage": stage, "scene": inp.name, "initial": initial})

@@ -48,7 +48,7 @@ _OBJECT_PARAMS = ("omega", "uvl", "log_s")
 
 
 def _person_key(p: Person) -> list:
-    return [p.body_full.detach().cpu().numpy(), p.body_proxy.detach().cpu().numpy(),
+    return [p.id, p.body_full.detach().cpu().numpy(), p.body_proxy.detach().cpu().numpy(),
             p.R0.cpu().numpy(), p.t0.cpu().numpy(),
             *[getattr(p, k).detach().cpu().numpy() for k in _PERSON_PARAMS],
             p.mask if p.mask is not None else "no mask"]
@@ -58,7 +58,7 @@ def _object_key(o: ObjectFit) -> list:
     pose = o.pose
     return [o.exemplar, o.vertices.cpu().numpy(), pose.R0.cpu().numpy(),
             *[getattr(pose, k).detach().cpu().numpy() for k in _OBJECT_PARAMS],
-            o.target, o.eta, o.visible_mask, o.scale_mean, o.scale_std]
+            o.target, o.eta, o.visible_mask, o.scale_mean, o.scale_std, list(o.occluders)]
 
 
 def stage_key(name: str, people: list[Person], objects: list[ObjectFit], camera,

@@ -75,7 +75,10 @@ def stage_settings(cfg) -> StageSettings:
             depth_search=int(ex.depth_search.candidates) if search else 0,
             depth_search_range=float(ex.depth_search.range),
             depth_search_people=bool(ex.depth_search.people),
-            people_depth_sigma=float(ex.depth_prior.people_sigma), log_every=log_every)
+            people_depth_sigma=float(ex.depth_prior.people_sigma), log_every=log_every,
+            occluder_order=on["occluder_order"],
+            occluder_margin=float(ex.occluder_order.margin),
+            occluder_quantile=float(ex.occluder_order.quantile))
         occlusion = {k: cfg.occlusion[k] for k in
                      ("iou_threshold", "max_occluders", "inpainter", "dilate", "radius")}
     return StageSettings(bool(m.humans.enabled), humans, objects, fit.inpainting,

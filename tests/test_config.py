@@ -92,6 +92,9 @@ def test_ours_is_the_paper_with_every_extra_switched_on():
     assert o.humans.weights["scale_prior"] == 10.0
     assert o.joint.weights["depth_prior"] == 5.0 and o.joint.people_depth_sigma == 0.3
     assert p.joint.weights["depth_prior"] == 0.0
+    assert o.joint.occluder_order and (o.joint.occluder_margin, o.joint.occluder_quantile) == \
+        (0.1, 0.9)
+    assert not p.joint.occluder_order
 
 
 @pytest.mark.parametrize("ablation, check", [
@@ -103,6 +106,7 @@ def test_ours_is_the_paper_with_every_extra_switched_on():
      and s.humans.weights["reprojection"] == 0.0),
     ("no_human_scale_prior", lambda s: s.humans.weights["scale_prior"] == 0.0),
     ("no_depth_prior", lambda s: s.joint.weights["depth_prior"] == 0.0),
+    ("no_occluder_order", lambda s: not s.joint.occluder_order),
 ])
 def test_each_extra_ablation_turns_off_only_its_extra(ablation, check):
     from dataclasses import asdict
@@ -274,6 +278,8 @@ def test_cache_dir_follows_the_environment(monkeypatch, tmp_path):
     ("method.extras.depth_search.candidates=1", "method.extras.depth_search.candidates"),
     ("method.extras.pair_depth.ho_depth=-1", "method.extras.pair_depth.ho_depth"),
     ("method.extras.reprojection.joint=-1", "method.extras.reprojection.joint"),
+    ("method.extras.occluder_order.margin=-0.1", "method.extras.occluder_order.margin"),
+    ("method.extras.occluder_order.quantile=1.5", "method.extras.occluder_order.quantile"),
 ])
 def test_validation_names_the_bad_key(override, key):
     with pytest.raises(ReconError, match=f"'{key}'"):

@@ -281,3 +281,85 @@ def test_the_depth_prior_moves_the_instance_whose_depth_is_least_certain(certain
         assert moved["h0"] == 1.0 and moved["o0"] < 0.85, moved
     else:
         assert moved["o0"] == 1.0 and moved["h0"] > 1.15, moved
+
+
+def _surfboard_behind(model, start_depth: float):
+    """A person at 4 m seen in front of an upright surfboard 4.8 m away (its visible mask is
+    what the person leaves of it), the board then placed at ``start_depth`` with the same
+    projection and named as seen through the person (its chosen subset removed them)."""
+    from recon.optimize.state import ObjectFit, Placed
+
+    person = _people(model, gap=0.0)[0]
+    ex = load_library().get("surfboard/shortboard")
+    v = torch.tensor(ex.vertices, dtype=torch.float32)
+    faces = torch.tensor(ex.faces, dtype=torch.int64)
+    R0 = torch.tensor([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+    intr = (CAM.f, CAM.cx, CAM.cy)
+    truth = Placed.from_translation(R0, torch.tensor([0.0, 0.3, 4.8]), torch.tensor(0.0), intr)
+    with torch.no_grad():
+        vis = scene_visibility(render_meshes([person.world("full"), truth.apply(v)],
+                                             [person.faces, faces], CAM)).instance.numpy()
+        amodal = render_meshes([truth.apply(v)], faces, CAM).coverage[0].numpy()
+    person.mask = vis == 0
+    uvl = truth.uvl.clone()
+    uvl[2] = math.log(start_depth)
+    pose = Placed(R0, torch.zeros(3), uvl, torch.tensor(math.log(start_depth / 4.8)), intr)
+    board = ObjectFit(id="o0", category="surfboard", exemplar=ex.name, vertices=v, faces=faces,
+                      part_ids={}, contacts={}, scale_mean=1.0, scale_std=0.25, pose=pose,
+                      target=amodal, eta=np.ones_like(amodal), visible_mask=vis == 1,
+                      subset=(0,), occluders=("h0",))
+    return person, board
+
+
+def _order_ratios(person, board, cam) -> torch.Tensor:
+    """(z_person + 0.1) / z_board on the pixels where the person is seen and both render."""
+    from recon.optimize.common import resample_mask
+
+    with torch.no_grad():
+        out = render_meshes([board.world(), person.world("full")], [board.faces, person.faces],
+                            cam, with_silhouette=False)
+    seen = torch.as_tensor(resample_mask(person.mask, cam, CAM))
+    both = seen & out.coverage[0] & out.coverage[1]
+    return (out.depth[1][both] + 0.1) / out.depth[0][both]
+
+
+def test_an_object_seen_through_a_person_slides_behind_them_keeping_its_silhouette():
+    """Fitted in front of the person it was seen through (3.4 m), the board slides back along
+    its viewing rays until 90 % of the shared pixels have it 0.1 m behind the person: the
+    quantile of the ratio is then 1 exactly (depths scale with k), its silhouette the same."""
+    from recon.bodies import load_body_model
+    from recon.optimize.common import loss_camera
+    from recon.optimize.joint import _push_behind_occluders
+
+    person, board = _surfboard_behind(load_body_model("anny"), start_depth=3.4)
+    cam = loss_camera(CAM, 160)
+    before = _order_ratios(person, board, cam)
+    assert float(torch.quantile(before, 0.9)) > 1.1  # in front: the order is wrong
+    with torch.no_grad():
+        sil0 = render_meshes([board.world()], board.faces, CAM).coverage[0].numpy()
+    moved = _push_behind_occluders([person], [board], CAM, cam, margin=0.1, quantile=0.9)
+    expected = float(torch.quantile(before, 0.9))
+    assert moved["o0"] == pytest.approx(expected, rel=1e-4)
+    assert float(torch.quantile(_order_ratios(person, board, cam), 0.9)) == \
+        pytest.approx(1.0, abs=2e-3)
+    with torch.no_grad():
+        sil1 = render_meshes([board.world()], board.faces, CAM).coverage[0].numpy()
+    assert (sil0 & sil1).sum() / (sil0 | sil1).sum() > 0.99
+
+
+@pytest.mark.parametrize("case", ["already behind", "no occluders", "unknown occluder"])
+def test_the_occluder_push_leaves_a_consistent_object_alone(case):
+    from recon.bodies import load_body_model
+    from recon.optimize.common import loss_camera
+    from recon.optimize.joint import _push_behind_occluders
+
+    person, board = _surfboard_behind(load_body_model("anny"),
+                                      start_depth=5.0 if case == "already behind" else 3.4)
+    if case == "no occluders":
+        board.occluders = ()
+    if case == "unknown occluder":
+        board.occluders = ("h7",)
+    uvl, log_s = board.pose.uvl.clone(), board.pose.log_s.clone()
+    moved = _push_behind_occluders([person], [board], CAM, loss_camera(CAM, 160), 0.1, 0.9)
+    assert moved == {}
+    assert torch.equal(board.pose.uvl, uvl) and torch.equal(board.pose.log_s, log_s)

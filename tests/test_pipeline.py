@@ -31,6 +31,27 @@ def test_a_cached_rerun_gives_the_same_scene_without_optimising(occluded_suite, 
     assert scores["n_matched"] == len(inp.gt.instances)
 
 
+def test_each_object_names_the_people_its_chosen_subset_removed(occluded_suite):
+    """The people among an object's removed occluders (detection indices) by their ids, as
+    the joint stage's occluder order reads them; the result scene records them too."""
+    from recon.pipeline_parts import detect, match_people
+
+    cfg = compose_config(["tracker=none", "method.humans.enabled=false",
+                          "method.joint.enabled=false", "method.objects.hypotheses=8",
+                          "method.objects.iterations=5"])
+    removed_people = 0
+    for folder in occluded_suite:
+        inp = load_scene_input(folder)
+        out = reconstruct_scene(inp, cfg)
+        person_of = {k: h for h, k in match_people(inp.humans, detect(inp, cfg)).items()}
+        for fit in out.object_fits:
+            assert fit.occluders == tuple(person_of[j] for j in fit.subset if j in person_of)
+            removed_people += len(fit.occluders)
+            meta = next(i.meta for i in out.result.instances if i.id == fit.id)
+            assert meta["occluders"] == list(fit.occluders)
+    assert removed_people > 0  # the scenes have objects seen through people
+
+
 def test_changed_settings_miss_the_cache(occluded_suite, tmp_path):
     base = ["tracker=none", "method.humans.iterations=3", "method.joint.iterations=3",
             "method.objects.hypotheses=4", "method.objects.iterations=3"]

@@ -162,10 +162,11 @@ def test_splits_are_distinct_and_named():
     from recon.errors import ReconError
 
     v2 = SUITES["synth-v2"]
-    assert set(v2.splits) == {"tune", "test", "test-occluded"}
-    assert len({s.seed for s in v2.splits.values()}) == 3
+    assert set(v2.splits) == {"tune", "test", "tune-occluded", "test-occluded"}
+    assert len({s.seed for s in v2.splits.values()}) == 4
     assert v2.splits["tune"].count + v2.splits["test"].count == 48
     assert v2.splits["test-occluded"].kind == "occluded"
+    assert v2.splits["tune-occluded"].kind == "occluded"
     assert v2.splits["tune"].kind is None and v2.splits["test"].kind is None
     assert suite_root("synth-v2", "tune", "/c") != suite_root("synth-v2", "test", "/c")
     assert suite_root("synth-v1", "test", "/c") == Path("/c/suites/synth-v1")

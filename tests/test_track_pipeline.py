@@ -109,6 +109,8 @@ def test_recording_has_ground_truth_init_ghost_and_per_stage_meshes(jobs, name):
         assert "/annotations/stages/joint/cache" in found
     if meta["joint"].get("depth_search"):
         assert "/annotations/stages/joint/depth_search" in found
+    if meta["joint"].get("occluder_push"):
+        assert "/annotations/stages/joint/occluder_push" in found
 
 
 def test_a_cached_stage_replays_every_stored_mesh(jobs):

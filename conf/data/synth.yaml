@@ -1,6 +1,7 @@
 root: null          # null: the built-in synthetic suite (generated into the cache on first use)
 suite: synth-v2     # synth-v2 (default) | synth-v1 (the earlier benchmark, for comparison)
 split: test         # synth-v2: tune (tune settings here only) | test (published figures) |
+                    # tune-occluded (24 occluded scenes, tuning only) |
                     # test-occluded (24 held-out occluded scenes)
 suite_scenes: 12    # built-in suite only: the split's first 12 scenes (3 per kind) keep the
                     # default run under 10 minutes from a cold cache; null runs all 24

@@ -15,7 +15,10 @@
 #   category's relative size spread (a silhouette fixes size / depth, not either);
 # - iou_subset: the occluder subset whose fit has the best soft IoU with its own target wins,
 #   not the lowest L_occ-sil (which favours the plain mask: its eta ignores the hidden pixels,
-#   so it has less to fit); measured on synth-v2's tuning split (benchmarks/occlusion.py).
+#   so it has less to fit); measured on synth-v2's tuning split (benchmarks/occlusion.py);
+# - occluder_order: in the joint stage, an object whose chosen subset removed people slides back
+#   along its viewing rays until it lies `margin` m behind them where they overlap (they were
+#   in front of it: it was seen through them); chosen on synth-v2's tune-occluded split.
 defaults:
   - paper
   - _self_
@@ -50,3 +53,7 @@ extras:
     people_sigma: 0.3
   iou_subset:
     enabled: true
+  occluder_order:
+    enabled: true
+    margin: 0.1  # tune-occluded: 0 / 0.1 / 0.2 / 0.3 gave centroid 0.663 / 0.656 / 0.687 / 0.707 m
+    quantile: 0.9  # tune-occluded at margin 0.1: 0.5 / 0.9 / 1.0 gave 0.697 / 0.656 / 0.702 m

@@ -66,3 +66,5 @@ extras:
   reprojection: {enabled: false}
   human_scale_prior: {enabled: false}
   depth_prior: {enabled: false}
+  iou_subset: {enabled: false}
+  occluder_order: {enabled: false}

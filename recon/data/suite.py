@@ -3,6 +3,9 @@
 - ``synth-v2`` (the default): 48 scenes in two splits of different seeds, each 24 scenes
   (six per kind: hh, ho, mixed, occluded). ``tune`` (seed 21) is the only split that weights
   and settings may be tuned on; ``test`` (seed 22) is where every published figure comes from.
+  Two more splits hold only the occluded kind, for the occlusion-aware object fit, whose effects
+  six scenes cannot resolve: ``tune-occluded`` (seed 24, 24 scenes, tuning only) and
+  ``test-occluded`` (seed 23, 24 scenes, held out).
 - ``synth-v1``: the earlier benchmark (library exemplars, one camera; ``recon.data.synth``),
   24 scenes from seed 1, one split (``all``), kept reproducible by name for comparison.
 
@@ -45,6 +48,7 @@ class SuiteSpec:
 
 SUITES = {
     "synth-v2": SuiteSpec("v2", {"tune": Split(21, 24), "test": Split(22, 24),
+                                 "tune-occluded": Split(24, 24, "occluded"),
                                  "test-occluded": Split(23, 24, "occluded")}),
     "synth-v1": SuiteSpec("v1", {"all": Split(1, 24)}, flat=True),
 }

@@ -8,7 +8,7 @@
 The objects' silhouettes are rendered in their own crops against the target each object was
 fitted to. The depth-order terms are PHOSA's pixel sums over pairs in the paper's method.
 
-Ours adds five extras here (each a setting, see JointStageSettings, switched by the method's
+Ours adds six extras here (each a setting, see JointStageSettings, switched by the method's
 ``extras`` and ablated one by one): the people's reprojection anchor (see the human stage), a
 depth prior sum_i ((log z_i - log z_i0) / sigma_i)^2 that lets the instances whose depth is
 least certain move most (people: a regressor's depth; objects: their category's size
@@ -20,7 +20,10 @@ spread), and three choices that make the depth order reachable:
 - the depth-order terms are normalised per pair, over the pair's contested pixels, so a small
   overlap (a racket over a face) counts as much as it does in E-depth;
 - the collision weights grow geometrically over the iterations (continuation), so order is
-  settled first and separation enforced last.
+  settled first and separation enforced last;
+- *occluder order*: an object whose chosen occluder subset removed a person was seen through
+  that person, so it lies behind them where they overlap; before the depth search, such an
+  object slides back along its viewing rays (its projection unchanged) until it does.
 An object's size is parametrised relative to its depth (log s = log_rel + l), so a depth step
 alone slides it along its ray, as the people's scale about the camera centre does.
 """
@@ -93,6 +96,12 @@ class JointStageSettings:
     # their category's relative size spread)
     people_depth_sigma: float
     log_every: int
+    # before the depth search, each object slides back along its viewing rays until it lies
+    # behind the people its chosen occluder subset removed (see _push_behind_occluders):
+    # off when False; margin (m) beyond their visible surface, at the pixels' quantile
+    occluder_order: bool = False
+    occluder_margin: float = 0.0
+    occluder_quantile: float = 0.9
     lr_pixels: float = 0.5  # objects' image position (pixels per step)
     lr_depth: float = 0.01  # objects' log depth and log relative size
     silhouette_resolution: int = 96
@@ -219,6 +228,54 @@ def _search_depths(people: list[Person], objects: list[ObjectFit], joint_terms,
     return chosen
 
 
+MAX_OCCLUDER_PUSH = 2.0  # an object moves at most this factor farther to get behind its occluders
+
+
+def _push_behind_occluders(people: list[Person], objects: list[ObjectFit], camera: Camera,
+                           cam: Camera, margin: float, quantile: float) -> dict[str, float]:
+    """Slide each object whose chosen occluder subset removed people (``ObjectFit.occluders``)
+    back along its viewing rays — translation and scale times k, which leaves its projection
+    unchanged and scales its depth at every pixel by k — until it lies behind them.
+
+    The removed people were in front of the object where they overlap it: on the pixels where
+    a removed person is detected (visible mask), rendered, and the object renders too, the
+    object's nearest surface should be at least ``margin`` metres behind the person's. k is
+    the ``quantile`` over those pixels of (z_person + margin) / z_object (a quantile, not the
+    maximum, so a few pixels of a limb's silhouette edge do not decide), at most
+    MAX_OCCLUDER_PUSH; an object already behind (k <= 1) stays. An object never moves
+    forward here: nothing the subset says puts it in front of anyone. ``camera``: the image's;
+    ``cam``: the one rendered at. Returns k per object moved."""
+    by_id = {p.id: p for p in people}
+    moved: dict[str, float] = {}
+    with torch.no_grad():
+        for o in objects:
+            front = [by_id[i] for i in o.occluders if i in by_id and by_id[i].mask is not None]
+            if not front:
+                continue
+            out = render_meshes([o.world()] + [p.world("full") for p in front],
+                                [o.faces] + [p.faces for p in front], cam,
+                                with_silhouette=False)
+            ratios = []
+            for n, p in enumerate(front, start=1):
+                seen = torch.as_tensor(resample_mask(p.mask, cam, camera),
+                                       device=out.depth.device)
+                both = seen & out.coverage[0] & out.coverage[n]
+                if both.any():
+                    ratios.append((out.depth[n][both] + margin) / out.depth[0][both])
+            if not ratios:
+                continue
+            k = float(torch.quantile(torch.cat(ratios), quantile))
+            if k <= 1.0:
+                continue
+            k = min(k, MAX_OCCLUDER_PUSH)
+            o.pose.uvl = o.pose.uvl + torch.tensor([0.0, 0.0, math.log(k)],
+                                                   dtype=o.pose.uvl.dtype,
+                                                   device=o.pose.uvl.device)
+            o.pose.log_s = o.pose.log_s + math.log(k)
+            moved[o.id] = k
+    return moved
+
+
 def _log_depths(people: list[Person], objects: list[ObjectFit]) -> torch.Tensor:
     """(N,) log depth of each person's proxy centroid and each object's translation."""
     z = [torch.log(p.world("proxy")[:, 2].mean()) for p in people]
@@ -309,6 +366,10 @@ def optimise_joint(people: list[Person], objects: list[ObjectFit], person_grids,
     # their category's relative size spread (a silhouette fixes size / depth, not either)
     sigma = torch.tensor([settings.people_depth_sigma] * n_h
                          + [o.scale_std / o.scale_mean for o in objects], device=device)
+    if settings.occluder_order and people and objects:
+        # before the depth prior's anchor is taken: the pushed depth is the evidence
+        record.meta["occluder_push"] = _push_behind_occluders(
+            people, objects, camera, cam, settings.occluder_margin, settings.occluder_quantile)
     with torch.no_grad():
         log_z0 = _log_depths(people, objects) if (people or objects) else None
 

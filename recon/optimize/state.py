@@ -37,6 +37,7 @@ class Person:
     t0: Tensor  # (3,)
     mask: np.ndarray | None  # (H, W) visible mask at full resolution, None when undetected
     part_ids: dict[str, Tensor] = field(default_factory=dict)  # proxy vertex ids per body part
+    detection: int | None = None  # index of its detection (None when undetected)
     omega: Tensor = None  # (3,)
     dt: Tensor = None  # (3,)
     log_s: Tensor = None  # ()
@@ -116,8 +117,10 @@ class ObjectFit:
     target: np.ndarray  # (H, W) full-resolution mask the fit used (refined or occluded)
     eta: np.ndarray  # (H, W) no-occlusion indicator used with it
     visible_mask: np.ndarray  # (H, W) the detector's visible mask
-    subset: tuple[int, ...] = ()
+    subset: tuple[int, ...] = ()  # the removed occluders (indices into the detections)
     loss: float = float("nan")
+    # ids of the people among the removed occluders: in front of the object where they overlap
+    occluders: tuple[str, ...] = ()
 
     def world(self) -> Tensor:
         return self.pose.apply(self.vertices)

@@ -1,0 +1,3 @@
+name: no_occluder_order
+group: extra
+occluder_order: false
