@@ -12,7 +12,7 @@ Ours adds six extras here (each a setting, see JointStageSettings, switched by t
 ``extras`` and ablated one by one): the people's reprojection anchor (see the human stage), a
 depth prior sum_i ((log z_i - log z_i0) / sigma_i)^2 that lets the instances whose depth is
 least certain move most (people: a regressor's depth; objects: their category's size
-spread), and three choices that make the depth order reachable:
+spread), and four choices that make the depth order reachable:
 - before any gradient step, a *depth search* slides each instance along its viewing rays
   (which leaves its projection unchanged) when that at least halves the depth-order terms and
   lowers the joint loss: gradient steps cannot carry one instance through another, since the
