@@ -221,10 +221,11 @@ def main() -> None:
     if args.oracle:
         print_oracle(args.split, oracle_rows(folders))
         return
+    overrides = {name: _overrides(name) for name in args.variants}  # a bad one fails first
     results = {}
     for name in args.variants:
         t0 = time.perf_counter()
-        results[name] = run_variant(_overrides(name), folders, args.whole)
+        results[name] = run_variant(overrides[name], folders, args.whole)
         print(f"{name}: {time.perf_counter() - t0:.0f} s", flush=True)
     rng = np.random.default_rng(0)
     first = args.variants[0]

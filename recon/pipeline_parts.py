@@ -284,7 +284,7 @@ def _cached_phosa_fit(detections, k, exemplar, camera, scale_mean: float,
 
 
 def fit_objects(inp, detections, library, settings: StageSettings, cache, device, tracker,
-                people: list[Person] = ()) -> tuple[list[ObjectFit], StageRecord]:
+                people: list[Person]) -> tuple[list[ObjectFit], StageRecord]:
     """Stage 2 for every object detection whose category has exemplars; each fit names the
     people (of ``people``) its chosen occluder subset removed (``ObjectFit.occluders``)."""
     person_of = {p.detection: p.id for p in people if p.detection is not None}
