@@ -170,3 +170,49 @@ def test_surface_error_of_concentric_spheres():
 
     assert surface_error(sphere(1.0), sphere(1.0)) < 1e-6
     assert abs(surface_error(sphere(1.0), sphere(1.1)) - 0.1) < 3e-3
+
+
+def test_an_object_0_6_m_off_is_a_catastrophe_at_2_m_but_not_at_4_m():
+    from eval.metrics.catastrophes import is_catastrophe
+
+    assert is_catastrophe("object", 0.6, 2.0)  # 0.6 > 25 % of 2 m
+    assert not is_catastrophe("object", 0.6, 4.0)  # 0.6 < 1 m and < 25 % of 4 m
+    assert is_catastrophe("object", 1.01, 8.0)  # more than 1 m at any depth
+    assert is_catastrophe("human", 0.51, 9.0) and not is_catastrophe("human", 0.49, 1.0)
+
+
+def test_catastrophes_relative_depth_and_per_category_of_a_known_scene():
+    # Objects: a bench 0.6 m off in depth at 2 m (catastrophe by the 25 % rule), a bench
+    # 0.6 m off in depth at 4 m (not), a bicycle 0.2 m off sideways at 3 m; one person
+    # 0.6 m off in depth at 3 m (catastrophe), one exact.
+    gt = Scene(CAMERA, [box_instance("o1", "object", [0.0, 0.0, 2.0]),
+                        box_instance("o2", "object", [1.0, 0.0, 4.0]),
+                        box_instance("o3", "object", [-1.0, 0.0, 3.0]),
+                        box_instance("h1", "human", [0.5, 0.5, 3.0]),
+                        box_instance("h2", "human", [-0.5, 0.5, 5.0])])
+    gt.get("o3").category = "bicycle"
+    pred = Scene(CAMERA, [box_instance("o1", "object", [0.0, 0.0, 2.6]),
+                          box_instance("o2", "object", [1.0, 0.0, 4.6]),
+                          box_instance("o3", "object", [-0.8, 0.0, 3.0]),
+                          box_instance("h1", "human", [0.5, 0.5, 3.6]),
+                          box_instance("h2", "human", [-0.5, 0.5, 5.0])])
+    m = score_scene(pred, gt=gt)
+    assert m["n_matched_O"] == 3 and m["n_catastrophes_O"] == 1
+    assert m["catastrophe_rate_O"] == pytest.approx(100 / 3)
+    assert m["n_matched_H"] == 2 and m["n_catastrophes_H"] == 1
+    assert m["catastrophe_rate_H"] == pytest.approx(50.0)
+    assert m["depth_rel_err_O"] == pytest.approx(100 * (0.6 / 2 + 0.6 / 4 + 0) / 3)
+    assert m["depth_rel_err_H"] == pytest.approx(100 * (0.6 / 3 + 0) / 2)
+    assert m["trans_err_O_m[bench]"] == pytest.approx(0.6, abs=1e-6)
+    assert m["trans_err_O_m[bicycle]"] == pytest.approx(0.2, abs=1e-6)
+    assert m["n_catastrophes_O[bench]"] == 1 and m["n_matched_O[bench]"] == 2
+    assert m["catastrophe_rate_O[bicycle]"] == 0.0
+    assert m["depth_rel_err_O[bench]"] == pytest.approx(100 * (0.3 + 0.15) / 2)
+    assert "trans_err_O_m[laptop]" not in m  # only the categories the scene holds
+
+
+def test_a_scene_without_objects_has_no_object_rates():
+    gt = Scene(CAMERA, [box_instance("h1", "human", [0.0, 0.0, 3.0])])
+    m = score_scene(Scene(CAMERA, [box_instance("h1", "human", [0.0, 0.0, 3.2])]), gt=gt)
+    assert m["catastrophe_rate_O"] is None and m["depth_rel_err_O"] is None
+    assert m["n_matched_O"] == 0 and m["catastrophe_rate_H"] == 0.0

@@ -24,6 +24,9 @@ ground-truth mesh's self-symmetries are found among the half-turns about its pri
 (accepted when the turned vertices lie within ``SYMMETRY_TOL`` of the longest extent of the
 mesh, mean nearest-vertex distance); the error is the smallest over the ground-truth pose and
 its symmetric equivalents.
+
+Catastrophe rates, depth errors relative to the true depth and the objects' errors per
+category: :mod:`eval.metrics.catastrophes`.
 """
 
 from __future__ import annotations
@@ -33,6 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+from eval.metrics.catastrophes import InstanceError, robust_metrics
 from recon.errors import ReconError, input_error
 from recon.scene import Instance, Scene
 
@@ -182,7 +186,8 @@ def _mean(values: list[float]) -> float | None:
 def ground_truth_metrics(scene: Scene, gt: Scene, same_layer_m: float = SAME_LAYER_M
                          ) -> dict[str, float | None]:
     """PCDR (%, overall and per family), translation errors (m), rotation error (deg),
-    per-vertex error (m) and the number of matched instances."""
+    per-vertex error (m), the number of matched instances, and the catastrophe rates,
+    relative depth errors and per-category block of :mod:`eval.metrics.catastrophes`."""
     size, gt_size = (scene.camera.width, scene.camera.height), (gt.camera.width,
                                                                gt.camera.height)
     if size != gt_size:
@@ -202,9 +207,11 @@ def ground_truth_metrics(scene: Scene, gt: Scene, same_layer_m: float = SAME_LAY
                     == depth_relation(cen_gt[i][2], cen_gt[j][2], same_layer_m))
             correct[family].append(100.0 * same)
     trans = {"human": [], "object": []}
-    v2v, v2v_h, rot, rot_sym, surf = [], [], [], [], []
+    v2v, v2v_h, rot, rot_sym, surf, errors = [], [], [], [], [], []
     for m, cp, cg in zip(matches, cen_pred, cen_gt, strict=True):
         trans[m.pred.kind].append(float(np.linalg.norm(cp - cg)))
+        errors.append(InstanceError(m.pred.kind, m.gt.category, trans[m.pred.kind][-1],
+                                    float(cg[2]), float(cp[2])))
         if len(m.pred.vertices) == len(m.gt.vertices):
             diff = np.asarray(m.pred.vertices, np.float64) - np.asarray(m.gt.vertices, np.float64)
             v2v.append(float(np.linalg.norm(diff, axis=1).mean()))
@@ -229,4 +236,5 @@ def ground_truth_metrics(scene: Scene, gt: Scene, same_layer_m: float = SAME_LAY
         "v2v_err_H_m": _mean(v2v_h),
         "surf_err_O_m": _mean(surf),
         "n_matched": len(matches),
+        **robust_metrics(errors),
     }

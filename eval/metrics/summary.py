@@ -1,7 +1,9 @@
 """Metric names and descriptions, the relative form, averaging over images and a table.
 
 A metric with nothing to measure is not available: ``None`` in Python, ``null`` in JSON,
-never 0.
+never 0. Every name of :data:`METRIC_NAMES` is always present; the per-category names
+``<metric>[<category>]`` (:data:`CATEGORY_DESCRIPTIONS`) only for the object categories a
+ground-truth scene holds.
 """
 
 from __future__ import annotations
@@ -15,7 +17,10 @@ RELATIVE_METRICS: tuple[str, ...] = E_METRICS + DEGREE_METRICS
 GROUND_TRUTH_METRICS: tuple[str, ...] = ("PCDR", "PCDR_H", "PCDR_HO", "trans_err_m",
                                          "trans_err_H_m", "trans_err_O_m", "rot_err_deg",
                                          "rot_err_sym_deg", "v2v_err_m", "v2v_err_H_m",
-                                         "surf_err_O_m", "n_matched")
+                                         "surf_err_O_m", "n_matched", "catastrophe_rate_H",
+                                         "catastrophe_rate_O", "depth_rel_err_H",
+                                         "depth_rel_err_O", "n_matched_H", "n_matched_O",
+                                         "n_catastrophes_H", "n_catastrophes_O")
 
 _BASE_DESCRIPTIONS: dict[str, str] = {
     "E_H-col": "% of candidate human-human pairs whose meshes interpenetrate (a vertex deeper "
@@ -55,6 +60,24 @@ _BASE_DESCRIPTIONS: dict[str, str] = {
     "surf_err_O_m": "mean symmetric point-to-surface distance (m) of the objects to the "
                     "ground-truth surfaces (meshes differ, so vertices do not correspond)",
     "n_matched": "instances matched to the ground truth (by id, else by mask IoU)",
+    "catastrophe_rate_H": "% of matched people whose centroid is more than 0.5 m off",
+    "catastrophe_rate_O": "% of matched objects whose centroid is more than 1 m, or more than "
+                          "25 % of their true depth, off",
+    "depth_rel_err_H": "mean over people of 100 |z_est - z_true| / z_true (%), centroid depths",
+    "depth_rel_err_O": "mean over objects of 100 |z_est - z_true| / z_true (%), centroid depths",
+    "n_matched_H": "people matched to the ground truth",
+    "n_matched_O": "objects matched to the ground truth",
+    "n_catastrophes_H": "matched people more than 0.5 m off",
+    "n_catastrophes_O": "matched objects more than 1 m or 25 % of their true depth off",
+}
+
+# ``<metric>[<category>]``: the metric over the objects of one category (recon.categories).
+CATEGORY_DESCRIPTIONS: dict[str, str] = {
+    "trans_err_O_m[c]": "translation error (m) of the objects of category c",
+    "depth_rel_err_O[c]": "depth_rel_err_O over the objects of category c",
+    "catastrophe_rate_O[c]": "catastrophe_rate_O over the objects of category c",
+    "n_catastrophes_O[c]": "n_catastrophes_O over the objects of category c",
+    "n_matched_O[c]": "objects of category c matched to the ground truth",
 }
 
 
