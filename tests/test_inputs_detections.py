@@ -6,6 +6,9 @@ from __future__ import annotations
 
 import csv
 import json
+import logging
+from collections import Counter
+from pathlib import Path
 
 import cv2
 import numpy as np
@@ -195,6 +198,87 @@ def test_yolo_txt_custom_class_names_and_errors(tmp_path):
         read_detections(path, "yolo-txt", SHAPE)
     path.write_text("99 0.2 0.2 0.1 0.1\n")
     with pytest.raises(ReconError, match="cls"):
+        read_detections(path, "yolo-txt", SHAPE)
+
+
+# COCO's own polygons of COCO-2017 image 000000000531 (640x480) as YOLO-seg text, class ids
+# COCO's 1-90 category ids (tests/data/README.md): 8 person (1), 3 bicycle (2), 1 sports ball
+# (37) on line 12, 3 tennis racket (43).
+COCO_531 = Path(__file__).parent / "data" / "coco_000000000531.txt"
+SHAPE_531 = (480, 640)
+TRUTH_531 = {"person": 8, "bicycle": 3, "sports ball": 1, "tennis racket": 3}
+
+
+def _counts(found) -> dict[str, int]:
+    return dict(Counter(d.name for d in found))
+
+
+def test_yolo_txt_of_coco_ids_read_by_a_labels_object_with_gaps(tmp_path):
+    """{"1": "person", "2": "bicycle", ...}: the keys are the indices, not an order."""
+    labels = _write(tmp_path / "L.json", {"1": "person", "2": "bicycle", "3": "car",
+                                          "4": "motorcycle", "37": "sports ball",
+                                          "43": "tennis racket", "90": "toothbrush"})
+    found, info = read_detections(COCO_531, "yolo-txt", SHAPE_531, labels=labels)
+    assert _counts(found) == TRUTH_531 and info["class_names"] == "labels file"
+    assert Counter(d.category for d in found) == {"person": 8, "bicycle": 3,
+                                                  "tennis_racket": 3, None: 1}
+    assert found[11].name == "sports ball" and found[11].source == "yolo-txt line 12"
+
+
+def test_yolo_txt_coco_ids_90_reads_coco_category_ids(tmp_path):
+    found, info = read_detections(COCO_531, "yolo-txt", SHAPE_531, coco_ids="90")
+    assert _counts(found) == TRUTH_531 and info["class_names"].startswith("COCO 1-90")
+    assert [d.coco_id for d in found] == [1] * 8 + [2] * 3 + [37] + [43] * 3
+    path = tmp_path / "gap.txt"
+    path.write_text("12 0.2 0.2 0.1 0.1\n")  # 12 is one of COCO's gaps
+    with pytest.raises(ReconError, match=r"gap\.txt: field 'line 1\.cls' is 12.*gaps"):
+        read_detections(path, "yolo-txt", SHAPE, coco_ids="90")
+    labels = _write(tmp_path / "L.json", ["person"])
+    with pytest.raises(ReconError, match="--coco-ids 90 and --labels.*give one"):
+        read_detections(COCO_531, "yolo-txt", SHAPE_531, coco_ids="90", labels=labels)
+    with pytest.raises(ReconError, match="--coco-ids.*'91'; expected 90 or 80"):
+        read_detections(COCO_531, "yolo-txt", SHAPE_531, coco_ids="91")
+
+
+def test_yolo_txt_coco_ids_read_as_0_79_warn_with_the_counts(caplog):
+    with caplog.at_level(logging.WARNING, logger="recon.inputs.detections"):
+        found, _ = read_detections(COCO_531, "yolo-txt", SHAPE_531)  # default: 80
+    assert _counts(found) == {"bicycle": 8, "car": 3, "surfboard": 1, "knife": 3}
+    warnings = [r.getMessage() for r in caplog.records if r.levelno == logging.WARNING]
+    assert len(warnings) == 1, warnings
+    assert "0 people and 9 detections of the person + 8 object classes among 15" in warnings[0]
+    assert "bicycle x8, car x3, knife x3, surfboard x1" in warnings[0]
+    assert "--coco-ids 90" in warnings[0] and "coco_000000000531.txt" in warnings[0]
+    caplog.clear()
+    with caplog.at_level(logging.WARNING, logger="recon.inputs.detections"):
+        read_detections(COCO_531, "yolo-txt", SHAPE_531, coco_ids="90")
+    assert not caplog.records  # people found: no warning
+
+
+def test_yolo_txt_labels_list_with_nulls_drops_and_counts(tmp_path):
+    names = [None] * 44
+    names[1], names[2], names[43] = "person", "bicycle", "tennis_racket"
+    found, info = read_detections(COCO_531, "yolo-txt", SHAPE_531,
+                                  labels=_write(tmp_path / "L.json", names))
+    assert _counts(found) == {"person": 8, "bicycle": 3, "tennis racket": 3}
+    assert info["dropped_unlabelled"] == 1  # the ball, class 37: null
+
+
+def test_yolo_txt_index_the_labels_file_does_not_name_is_an_error(tmp_path):
+    labels = _write(tmp_path / "L.json", {"1": "person", "2": "bicycle", "43": "racket"})
+    with pytest.raises(ReconError, match=r"coco_000000000531\.txt: field 'line 12\.cls' is "
+                       r"37; expected a class index that .*L\.json names \(1-2, 43\)"):
+        read_detections(COCO_531, "yolo-txt", SHAPE_531, labels=labels)
+    names = tmp_path / "names.txt"
+    names.write_text("person\n\nbicycle\n")
+    with pytest.raises(ReconError, match=r"names\.txt: field 'line 2'.*blank line"):
+        read_detections(COCO_531, "yolo-txt", SHAPE_531, labels=names)
+    bad = _write(tmp_path / "B.json", {"one": "person"})
+    with pytest.raises(ReconError, match=r"B\.json: field '\(keys\)' is 'one'; expected cl"):
+        read_detections(COCO_531, "yolo-txt", SHAPE_531, labels=bad)
+    path = tmp_path / "p.txt"
+    path.write_text("85 0.2 0.2 0.1 0.1\n")
+    with pytest.raises(ReconError, match=r"line 1\.cls' is 85.*0-79.*--coco-ids 90"):
         read_detections(path, "yolo-txt", SHAPE)
 
 

@@ -4,9 +4,11 @@ regressor's; every bad input one line, a non-zero exit and nothing written."""
 from __future__ import annotations
 
 import json
+import logging
 import math
 import subprocess
 import sys
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -126,6 +128,44 @@ def test_detector_file_keeps_every_entry_and_counts_the_ignored(tmp_path, capsys
     assert rc == 0 and len(json.loads((out / "detections.json").read_text())) == 3
 
 
+# COCO's own polygons of COCO-2017 image 000000000531 as YOLO-seg text with COCO's 1-90
+# category ids (tests/data/README.md): 8 people, 3 bicycles, 3 tennis rackets, a ball.
+COCO_531 = Path(__file__).parent / "data" / "coco_000000000531.txt"
+
+
+def _prepare_531(tmp_path, capsys, *extra: str) -> dict:
+    out = tmp_path / "s" / "531"
+    rc = main([str(_photo(tmp_path / "photo.png")), "--out", str(out), "--detections",
+               str(COCO_531), "--detections-format", "yolo-txt", "--humans",
+               str(_humans(tmp_path)), *extra])
+    assert rc == 0, capsys.readouterr().err
+    entries = json.loads((out / "detections.json").read_text())
+    summary = json.loads((out / "prepare.json").read_text())["detections"]
+    return {"names": Counter(e["category_name"] for e in entries), **summary}
+
+
+def test_coco_ids_in_yolo_text_read_by_labels_or_coco_ids_90(tmp_path, capsys, caplog):
+    labels = _json(tmp_path / "L.json", {"1": "person", "2": "bicycle", "3": "car",
+                                         "37": "sports ball", "43": "tennis racket",
+                                         "44": "bottle", "90": "toothbrush"})
+    for extra in (["--labels", str(labels)], ["--coco-ids", "90"]):
+        caplog.clear()
+        got = _prepare_531(tmp_path, capsys, *extra)
+        assert got["names"] == {"person": 8, "bicycle": 3, "tennis racket": 3,
+                                "sports ball": 1}, extra
+        assert got["used"] == 14 and got["ignored_outside_categories"] == {"sports ball": 1}
+        assert not [r for r in caplog.records if "people and" in r.getMessage()]
+
+
+def test_coco_ids_read_as_the_default_0_79_warn(tmp_path, capsys, caplog):
+    with caplog.at_level(logging.WARNING):
+        got = _prepare_531(tmp_path, capsys)
+    assert got["names"] == {"bicycle": 8, "car": 3, "knife": 3, "surfboard": 1}
+    warned = [r.getMessage() for r in caplog.records if r.levelno == logging.WARNING]
+    assert any("0 people" in m and "bicycle x8" in m and "--coco-ids 90" in m
+               for m in warned), warned
+
+
 def _fails(tmp_path, capsys, args: list[str], pattern: str) -> None:
     out = tmp_path / "scenes" / "bad"
     rc = main([str(_photo(tmp_path / "photo.jpg")), "--out", str(out), *args])
@@ -167,6 +207,9 @@ def test_empty_nan_and_unusable_inputs(tmp_path, capsys):
            "min-score")
     _fails(tmp_path, capsys, [], "give --detections FILE")
     _fails(tmp_path, capsys, ["--detections", str(_coco(tmp_path))], "--coco-ids 90")
+    _fails(tmp_path, capsys, ["--detections", str(COCO_531), "--coco-ids", "90", "--labels",
+                              str(_json(tmp_path / "L.json", ["person"]))],
+           "--coco-ids 90 and --labels")
     _fails(tmp_path, capsys, ["--boxes", str(_boxes(tmp_path)), "--focal", "nan"], "focal")
     outside = [{"name": "person", "class": 0, "confidence": 0.9,
                 "box": {"x1": 400, "y1": 10, "x2": 450, "y2": 90}}]  # right of the photo

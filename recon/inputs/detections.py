@@ -9,8 +9,9 @@ Formats (``--detections-format``; left out, it is read from the file, see `infer
   (``category_name`` per entry, or a ``{"annotations": [...], "categories": [...]}`` object);
   `recon.inputs.detections_coco`.
 - ``yolo-txt``: Ultralytics ``save_txt`` lines ``cls xc yc w h [conf]`` or ``cls x1 y1 ...
-  xn yn [conf]`` (normalised); ``yolo-json``: ``Results.summary()`` / ``to_json()`` rows;
-  `recon.inputs.detections_yolo`.
+  xn yn [conf]`` (normalised); ``cls`` is COCO's 0-79 (``--coco-ids 80``, the default), COCO's
+  1-90 (``--coco-ids 90``) or named by ``--labels``; ``yolo-json``: ``Results.summary()`` /
+  ``to_json()`` rows; `recon.inputs.detections_yolo`.
 - ``sam-json``: SAM's automatic mask generator records (RLE ``coco_rle`` or
   ``uncompressed_rle``); ``sam-dir``: SAM's ``scripts/amg.py`` folder (``0.png, 1.png, ...``
   and ``metadata.csv``); ``masks``: a folder of mask PNGs. These carry no class: labels come
@@ -18,12 +19,18 @@ Formats (``--detections-format``; left out, it is read from the file, see `infer
 
 Every mask is (H, W) bool at the photo's resolution (EXIF orientation applied); a box-only
 detection has ``mask=None`` (``recon-prepare`` segments it from its box).
+
+A reading that finds no person, or nothing of the classes the method uses, is most often a
+wrong class scheme (COCO's 1-90 ids read as 0-79, a labels file off by its gaps): it is
+logged as a warning with the counts per class (`warn_unlikely_classes`).
 """
 
 from __future__ import annotations
 
 import json
+import logging
 import math
+from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -31,8 +38,9 @@ from typing import Any
 import numpy as np
 
 from recon.errors import ReconError, input_error
-from recon.inputs.coco_names import coco91_id, normalise_name, project_category
+from recon.inputs.coco_names import SCHEMES, coco91_id, normalise_name, project_category
 
+log = logging.getLogger(__name__)
 FORMATS = ("coco", "yolo-txt", "yolo-json", "sam-json", "sam-dir", "masks")
 UNLABELLED_FORMATS = ("sam-json", "sam-dir", "masks")
 Box = tuple[float, float, float, float]  # x0, y0, x1, y1 pixels
@@ -173,10 +181,15 @@ def read_detections(path: str | Path, fmt: str | None, image_shape: tuple[int, i
         fmt = infer_format(path)
     elif fmt not in FORMATS:
         raise input_error("--detections-format", "format", fmt, "one of " + ", ".join(FORMATS))
+    if coco_ids is not None and coco_ids not in SCHEMES:
+        raise input_error("--coco-ids", "coco-ids", coco_ids, "90 or 80")
+    if coco_ids is not None and labels is not None:
+        raise ReconError(f"--coco-ids {coco_ids} and --labels {labels} both name the classes; "
+                         "give one of them")
     if fmt == "coco":
         found, info = detections_coco.read_coco(path, image_shape, coco_ids, image_name)
     elif fmt == "yolo-txt":
-        found, info = detections_yolo.read_yolo_txt(path, image_shape, labels)
+        found, info = detections_yolo.read_yolo_txt(path, image_shape, labels, coco_ids)
     elif fmt == "yolo-json":
         found, info = detections_yolo.read_yolo_json(path, image_shape)
     elif fmt == "sam-json":
@@ -188,4 +201,28 @@ def read_detections(path: str | Path, fmt: str | None, image_shape: tuple[int, i
     if not found:
         raise ReconError(f"{path}: no detections for this photo in the {fmt} file; expected "
                          "at least one person or object")
+    if fmt not in UNLABELLED_FORMATS:
+        warn_unlikely_classes(found, f"{path} ({fmt}, classes: {_scheme_read(info)})")
     return found, {"file": str(path.resolve()), "format": fmt, **info}
+
+
+def _scheme_read(info: dict[str, Any]) -> str:
+    return str(info.get("class_names") or info.get("coco_ids") or "names in the file")
+
+
+def warn_unlikely_classes(found: list[RawDetection], what: str) -> bool:
+    """Log a warning, with the counts per class, when ``found`` holds no person or nothing
+    of the classes the method uses: most often the classes were read in the wrong scheme.
+    Returns whether it warned."""
+    counts = Counter(d.name for d in found)
+    people = counts.get("person", 0)
+    used = sum(c for name, c in counts.items() if project_category(name) is not None)
+    if people:
+        return False
+    shown = ", ".join(f"{n or '(no class)'} x{c}" for n, c in counts.most_common())
+    log.warning("%s: %d people and %d detections of the person + 8 object classes among %d "
+                "read (%s); if the photo shows people, the class ids are likely read in the "
+                "wrong scheme: COCO's category ids 1-90 need --coco-ids 90 (0-79 is --coco-ids "
+                "80), and a --labels file must name each index its detections use",
+                what, people, used, len(found), shown)
+    return True

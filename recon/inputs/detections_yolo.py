@@ -7,10 +7,11 @@ values normalised to [0, 1]::
     cls x1 y1 x2 y2 ... xn yn [conf]    segment: the polygon replaces the box, n >= 3:
                                         an odd count (>= 7) without conf, even (>= 8) with it
 
-Track ids (``yolo track``) are not read: a single photo has none. ``cls`` is the model's
-class index: COCO's contiguous 0-79 for COCO models, else name the classes with ``--labels``
-(a JSON list in class order, a JSON object ``{index: name}``, or a text file with one name a
-line, as ``model.names``). A line without ``conf`` gets score 1.0.
+Track ids (``yolo track``) are not read: a single photo has none. ``cls`` is read as
+``--coco-ids`` says: ``80`` (the default) COCO's contiguous 0-79, a COCO model's class index;
+``90`` COCO's category ids 1-90 (COCO's own annotations converted to YOLO text keep them).
+Another model's classes are named by ``--labels`` instead (`read_class_names`). A line
+without ``conf`` gets score 1.0.
 
 ``yolo-json`` (``Results.summary()``, ``Results.to_json()``, older ``tojson()``): a list of
 ``{"name", "class", "confidence", "box": {"x1", "y1", "x2", "y2"}, "segments": {"x": [...],
@@ -22,14 +23,18 @@ detection, that reading is unambiguous. Polygons are rasterised with ``cv2.fillP
 from __future__ import annotations
 
 import json
+import logging
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from recon.errors import ReconError, input_error
-from recon.inputs.coco_names import COCO_NAMES, normalise_name
+from recon.inputs.coco_names import COCO_NAMES, name_of_id, normalise_name
 from recon.inputs.detections import RawDetection, finite, read_json
+
+log = logging.getLogger(__name__)
 
 
 def polygon_mask(xs: np.ndarray, ys: np.ndarray, image_shape: tuple[int, int]) -> np.ndarray:
@@ -46,33 +51,89 @@ def _polygon_box(xs: np.ndarray, ys: np.ndarray) -> tuple[float, float, float, f
     return float(xs.min()), float(ys.min()), float(xs.max()), float(ys.max())
 
 
-def read_class_names(path: Path | None) -> tuple[str, ...]:
-    """``--labels`` for yolo-txt: the model's class names in class order (COCO's by default)."""
-    if path is None:
-        return COCO_NAMES
+def read_class_names(path: Path) -> dict[int, str | None]:
+    """``--labels`` for yolo-txt: class index -> name, None for an index of no class.
+
+    A JSON list names the indices 0, 1, ... in order; a JSON object ``{index: name}`` names
+    the indices its keys say, gaps allowed (``{"1": "person", "2": "bicycle", "4": ...}`` for
+    COCO's 1-90 ids); a text file names 0, 1, ... one a line, as ``model.names``. ``null``
+    names no class: its detections are dropped and counted. A detection whose index the file
+    does not name is an error."""
     path = Path(path)
     try:
         text = path.read_text()
-    except OSError as err:
-        raise ReconError(f"{path}: cannot read the labels file ({err.strerror})") from None
+    except (OSError, UnicodeDecodeError) as err:
+        raise ReconError(f"{path}: cannot read the labels file ({err})") from None
     try:
         data = json.loads(text)
     except json.JSONDecodeError:
-        data = [line.strip() for line in text.splitlines() if line.strip()]
-    if isinstance(data, dict):
-        try:
-            data = [data[k] for k in sorted(data, key=int)]
-        except (ValueError, TypeError):
-            raise input_error(path, "(keys)", list(data)[:5], "class indices 0, 1, ...") \
-                from None
-    if not isinstance(data, list) or not data or not all(isinstance(n, str) for n in data):
-        raise input_error(path, "(top level)", type(data).__name__,
-                          "the model's class names: a list, {index: name} or one a line")
-    return tuple(normalise_name(n) for n in data)
+        data = _name_lines(text, path)
+    if isinstance(data, list):
+        data = {str(k): name for k, name in enumerate(data)}
+    if not isinstance(data, dict) or not data:
+        raise input_error(path, "(top level)", type(data).__name__, "the model's class names: "
+                          "a list, {index: name} or one a line")
+    table: dict[int, str | None] = {}
+    for key, name in data.items():
+        if not key.strip().isdigit():
+            raise input_error(path, "(keys)", key, "class indices 0, 1, 2, ...")
+        if name is not None and (not isinstance(name, str) or not name.strip()):
+            raise input_error(path, f"[{key}]", name, "a class name, or null for no class")
+        table[int(key)] = None if name is None else normalise_name(name)
+    return table
 
 
-def _txt_line(tokens: list[str], path: Path, line_no: int, names: tuple[str, ...],
-              image_shape: tuple[int, int]) -> RawDetection:
+def _name_lines(text: str, path: Path) -> list[str]:
+    lines = [line.strip() for line in text.rstrip().splitlines()]
+    for k, line in enumerate(lines):
+        if not line:
+            raise input_error(path, f"line {k + 1}", line, "a class name (line k names class "
+                              "index k - 1; a blank line would shift the classes after it)")
+    return lines
+
+
+def class_namer(labels: Path | None, coco_ids: str | None
+                ) -> tuple[str, Callable[[int, Path, str], str | None]]:
+    """What names yolo-txt's ``cls`` and the function ``(cls, file, field) -> name`` (None:
+    no class): ``--labels`` when given, else COCO's ids as ``--coco-ids`` says (80 when
+    left out)."""
+    if labels is None and coco_ids is not None:
+        return f"COCO {'1-90' if coco_ids == '90' else '0-79'} (--coco-ids {coco_ids})", \
+            lambda cls, source, field: name_of_id(cls, coco_ids, source, field)
+    if labels is None:
+        def default(cls: int, source: Path, field: str) -> str:
+            if cls >= len(COCO_NAMES):
+                raise input_error(source, field, cls, "a COCO class index 0-79 (yolo-txt's "
+                                  "default; --coco-ids 90 reads COCO's category ids 1-90, "
+                                  "--labels names another model's classes)")
+            return COCO_NAMES[cls]
+
+        return "COCO 0-79", default
+    table = read_class_names(labels)
+    shown = _ranges(sorted(table))
+
+    def name(cls: int, source: Path, field: str) -> str | None:
+        if cls not in table:
+            raise input_error(source, field, cls, f"a class index that {labels} names "
+                              f"({shown}); add it there, null for no class")
+        return table[cls]
+
+    return "labels file", name
+
+
+def _ranges(indices: list[int]) -> str:
+    """[0, 1, 2, 5, 7, 8] -> '0-2, 5, 7-8'."""
+    runs: list[list[int]] = []
+    for i in indices:
+        if runs and i == runs[-1][1] + 1:
+            runs[-1][1] = i
+        else:
+            runs.append([i, i])
+    return ", ".join(f"{a}" if a == b else f"{a}-{b}" for a, b in runs)
+
+
+def _txt_line(tokens: list[str], path: Path, line_no: int, namer: Callable,
+              image_shape: tuple[int, int]) -> RawDetection | None:
     where = f"line {line_no}"
     try:
         values = [float(t) for t in tokens]
@@ -81,9 +142,9 @@ def _txt_line(tokens: list[str], path: Path, line_no: int, names: tuple[str, ...
     if not np.isfinite(values).all():
         raise input_error(path, where, " ".join(tokens)[:60], "finite numbers")
     cls = values[0]
-    if cls != int(cls) or not 0 <= cls < len(names):
-        raise input_error(path, f"{where}.cls", tokens[0],
-                          f"a class index 0-{len(names) - 1} (--labels names the classes)")
+    if cls != int(cls) or cls < 0:
+        raise input_error(path, f"{where}.cls", tokens[0], "a class index 0, 1, 2, ...")
+    name = namer(int(cls), path, f"{where}.cls")
     h, w = image_shape
     n = len(values)
     if n in (5, 6):
@@ -102,19 +163,27 @@ def _txt_line(tokens: list[str], path: Path, line_no: int, names: tuple[str, ...
     if min(coords) < -0.01 or max(coords) > 1.01:
         raise input_error(path, where, " ".join(tokens)[:60],
                           "coordinates normalised to [0, 1] (save_txt's convention)")
-    return RawDetection(names[int(cls)], score, box, mask, f"yolo-txt line {line_no}")
+    if name is None:
+        return None
+    return RawDetection(name, score, box, mask, f"yolo-txt line {line_no}")
 
 
-def read_yolo_txt(path: Path, image_shape: tuple[int, int], labels: Path | None
-                  ) -> tuple[list[RawDetection], dict[str, Any]]:
-    names = read_class_names(labels)
+def read_yolo_txt(path: Path, image_shape: tuple[int, int], labels: Path | None,
+                  coco_ids: str | None = None) -> tuple[list[RawDetection], dict[str, Any]]:
+    """The lines of ``path``, classes named by ``labels`` or ``coco_ids`` (`class_namer`);
+    lines of an index the labels file calls null are dropped and counted."""
+    what, namer = class_namer(labels, coco_ids)
     try:
         lines = path.read_text().splitlines()
     except (OSError, UnicodeDecodeError) as err:
         raise ReconError(f"{path}: cannot read the detections file ({err})") from None
-    found = [_txt_line(line.split(), path, k + 1, names, image_shape)
-             for k, line in enumerate(lines) if line.strip()]
-    return found, {"class_names": "labels file" if labels else "COCO 0-79"}
+    read = [_txt_line(line.split(), path, k + 1, namer, image_shape)
+            for k, line in enumerate(lines) if line.strip()]
+    found = [d for d in read if d is not None]
+    if len(found) < len(read):
+        log.info("%s: %d of %d detections dropped: %s names their class null", path,
+                 len(read) - len(found), len(read), labels)
+    return found, {"class_names": what, "dropped_unlabelled": len(read) - len(found)}
 
 
 def _coords(row: dict[str, Any], path: Path, k: int) -> tuple[list[float], np.ndarray,

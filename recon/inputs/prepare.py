@@ -42,10 +42,13 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--detections", type=Path, help="a detector's or segmenter's output")
     p.add_argument("--detections-format", help="coco|yolo-txt|yolo-json|sam-json|sam-dir|"
                    "masks (default: read from the file)")
-    p.add_argument("--coco-ids", help="90 (COCO ids 1-90) or 80 (class indices 0-79), for a "
-                   "coco file that names no classes")
+    p.add_argument("--coco-ids", help="90 (COCO category ids 1-90) or 80 (class indices "
+                   "0-79): the class ids of a coco file that names no classes (required "
+                   "there) or of yolo-txt (default 80); not with --labels")
     p.add_argument("--labels", type=Path, help="class names of unlabelled masks (in mask "
-                   "order, or {mask id: name}), or of yolo-txt class indices")
+                   "order, or {mask id: name}), or of yolo-txt class indices (a list in index "
+                   "order, {index: name} with gaps allowed, or one name a line; null: no "
+                   "class, dropped and counted; an index the file does not name is an error)")
     p.add_argument("--boxes", type=Path, help='JSON [{"category", "bbox": [x0, y0, x1, y1]}]:'
                    " segmented by GrabCut, or labelling SAM masks by box IoU")
     p.add_argument("--humans", type=Path, help="a regressor's output for the people")
