@@ -3,7 +3,8 @@
     recon-eval SCENE [--gt GT] [--init INIT] [--json] [--pairs] [--col-tol 0.01]
 
 Prints a table (or, with ``--json``, one JSON object; ``null`` where a metric is not
-available). A malformed scene prints the problem and exits with status 2.
+available). A malformed scene, or a ``--gt`` of another scene (`eval.same_scene`: image size,
+image content, instance counts), prints the problem and exits with status 2.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from eval.metrics.collision import DEFAULT_COL_TOL_M, DEFAULT_VOXEL_M
 from eval.metrics.ground_truth import SAME_LAYER_M
 from eval.metrics.pairs import DEFAULT_BOX_EXPANSION
 from eval.metrics.summary import GROUND_TRUTH_METRICS
+from eval.same_scene import check_same_scene
 from recon.errors import ReconError
 from recon.scene_io import read_scene
 
@@ -36,7 +38,9 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=_metrics_epilog())
     parser.add_argument("scene", help="scene folder (or its scene.json) to score")
     parser.add_argument("--gt", help="ground-truth scene folder: adds PCDR, translation, "
-                                     "rotation and per-vertex errors")
+                                     "rotation and per-vertex errors; refused when it is "
+                                     "of another scene (image size or content differs, or "
+                                     "without images the instance counts)")
     parser.add_argument("--init", help="the same image's initial scene (before "
                                        "optimisation): adds <metric>_init and <metric>_rel")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
@@ -80,8 +84,10 @@ def run(args: argparse.Namespace) -> str:
     _check_positive("--box-expansion", args.box_expansion, allow_zero=True)
     _check_positive("--voxel", args.voxel)
     _check_positive("--same-layer", args.same_layer, allow_zero=True)
-    scene = read_scene(args.scene, load_image=False)
-    gt = read_scene(args.gt, load_image=False) if args.gt else None
+    scene = read_scene(args.scene, load_image=args.gt is not None)
+    gt = read_scene(args.gt) if args.gt else None
+    if gt is not None:
+        check_same_scene(scene, gt, args.scene, args.gt)
     init = read_scene(args.init, load_image=False) if args.init else None
     result = score_scene_detailed(scene, gt=gt, init=init, col_tol=args.col_tol,
                                   box_expansion=args.box_expansion, voxel=args.voxel,

@@ -7,9 +7,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+import cv2
 import numpy as np
 import trimesh
 
+from eval.cli import EXIT_BAD_INPUT
+from eval.cli import main as eval_main
 from eval.metrics import E_METRICS, METRIC_NAMES
 from eval.metrics.raycast import RayMesh, depth_map
 from recon.scene import Camera, Instance, Scene
@@ -77,3 +80,59 @@ def test_malformed_scene_exits_2_with_the_message_and_no_traceback(tmp_path):
     done = recon_eval(tmp_path / "missing")
     assert done.returncode == 2 and "not found" in done.stderr
     assert "Traceback" not in done.stderr
+
+
+def boxes_scene(centres, camera=CAMERA, image=False) -> Scene:
+    """Humans as boxes of 0.4 m at ``centres``, their visible masks, and (``image``) a
+    picture of them: one colour each on a grey ground."""
+    instances = []
+    for k, centre in enumerate(centres):
+        mesh = trimesh.creation.box(extents=[0.4] * 3)
+        instances.append(Instance(f"h{k}", "human", "person", (mesh.vertices + centre)
+                                  .astype(np.float32), mesh.faces.astype(np.int64)))
+    depths = np.stack([depth_map(RayMesh.from_arrays(i.vertices, i.faces), camera)
+                       for i in instances])
+    picture = np.full((camera.height, camera.width, 3), 110, np.uint8)
+    for k, inst in enumerate(instances):
+        inst.mask = np.isfinite(depths[k]) & (np.argmin(depths, axis=0) == k)
+        picture[inst.mask] = ((60 + 90 * k) % 256, 200 - 70 * k, 40 + 50 * k)
+    return Scene(camera, instances, image=picture if image else None)
+
+
+HERE, THERE = [[0.0, 0.0, 3.0], [0.45, 0.0, 3.5]], [[-0.6, 0.3, 3.0], [0.2, -0.3, 4.0]]
+
+
+def _eval_fails(capsys, scene_dir, gt_dir, pattern: str) -> None:
+    assert eval_main([str(scene_dir), "--gt", str(gt_dir), "--json"]) == EXIT_BAD_INPUT
+    out, err = capsys.readouterr()
+    lines = err.strip().splitlines()
+    assert out == "" and len(lines) == 1 and lines[0].startswith("recon-eval: "), err
+    assert pattern in lines[0], lines[0]
+
+
+def test_a_ground_truth_of_another_scene_is_refused(tmp_path, capsys):
+    write_scene(boxes_scene(HERE, image=True), tmp_path / "scene")
+    write_scene(boxes_scene(THERE, image=True), tmp_path / "other")
+    _eval_fails(capsys, tmp_path / "scene", tmp_path / "other",
+                "its image is not the image of")
+    write_scene(boxes_scene(HERE, Camera.default(200, 120)), tmp_path / "wide")
+    _eval_fails(capsys, tmp_path / "scene", tmp_path / "wide", "image size 200x120; expected "
+                "160x120")
+    # without images the instance counts tell: three people are not these two
+    write_scene(boxes_scene(HERE), tmp_path / "bare")
+    write_scene(boxes_scene([*THERE, [0.0, 0.0, 5.0]]), tmp_path / "three")
+    _eval_fails(capsys, tmp_path / "bare", tmp_path / "three",
+                "3 human instances; expected 2")
+
+
+def test_the_ground_truth_of_the_same_photo_is_scored(tmp_path, capsys):
+    truth = boxes_scene(HERE, image=True)
+    write_scene(truth, tmp_path / "gt")
+    ok, jpeg = cv2.imencode(".jpg", truth.image[..., ::-1], [cv2.IMWRITE_JPEG_QUALITY, 85])
+    reencoded = cv2.imdecode(jpeg, cv2.IMREAD_COLOR)[..., ::-1]
+    missed = boxes_scene(HERE[:1], image=True)  # a method that found one of the two people
+    missed.image = reencoded
+    write_scene(missed, tmp_path / "scene")
+    assert eval_main([str(tmp_path / "scene"), "--gt", str(tmp_path / "gt"), "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["n_matched"] == 1 and doc["trans_err_m"] == 0.0
