@@ -39,6 +39,7 @@ from recon.config_method import (  # noqa: F401 - the method schema, re-exported
     ReprojectionExtra,
 )
 from recon.errors import input_error
+from recon.inputs.photo_suite import NAME as PHOTO_SUITE
 
 CONFIG_DIR = Path(__file__).resolve().parents[1] / "conf"
 METHODS = ("ours", "paper", "phosa", "independent")
@@ -66,7 +67,8 @@ DEFAULT_MIN_SCORE = 0.5
 @dataclass
 class DataConfig:
     root: str | None = None  # a folder of scene folders; null = the built-in suite
-    suite: str = "synth-v2"  # name of the built-in suite used when root is null
+    # the built-in suite used when root is null: synth-v2 | synth-v1 | coco-persons (photos)
+    suite: str = "synth-v2"
     # built-in suite only: tune (the only split to tune on) or test (published figures);
     # synth-v1 has one split and ignores this
     split: str = "test"
@@ -199,7 +201,7 @@ def validate(cfg: DictConfig) -> None:
     _check_choice("method.name", cfg.method.name, METHODS)
     _check_choice("ablation.name", cfg.ablation.name, ABLATIONS)
     _check_choice("data.detector", cfg.data.detector, DETECTORS)
-    if cfg.data.root is None:
+    if cfg.data.root is None and cfg.data.suite != PHOTO_SUITE:
         from recon.data.suite import resolve_split
 
         resolve_split(str(cfg.data.suite), str(cfg.data.split))  # names the bad key

@@ -2,10 +2,14 @@
 a PNG with rows = initialisation, final result and ground truth, columns = the overlay on the
 input image, a side view and a top view.
 
-The side and top views of all rows share ONE 3D framing (fitted around every row's meshes,
-the camera and the ground), so init, final and ground truth can be compared by position and
-size. Each view draws the ground plane (a slab under the lowest human foot) and the input
-camera (a dark pyramid at the origin, opening along +z). Meshes are coloured by what they
+The side and top views of all rows share ONE 3D framing, so init, final and ground truth can
+be compared by position and size. The framing holds the instances that matter: every instance
+whose centre lies within :data:`FRAME_REACH` of the instances' median centre (at least
+:data:`FRAME_MIN_M`), so one far-off object does not shrink the rest to dots; the instances
+left out are named under the picture with their distance. Each view draws the ground plane (a
+slab under the lowest human foot), the input camera (a dark pyramid at the origin, opening
+along +z) when it is near enough to frame, and a scale bar on the ground (a dark bar of the
+length named in the caption, at the framed instances' centre). Meshes are coloured by what they
 are — a grey initialisation, one colour per method, a ground-truth colour — at saturation
 :data:`SATURATION`, far from the synthetic images' palette (saturation 0.85) and background
 (at most 0.2), so a mesh never reads as a part of the image.
@@ -36,6 +40,9 @@ GT_HUE = 105.0
 INIT_GREY = (160, 160, 160)
 CAMERA_RGB = (40, 40, 40)
 GROUND_RGB = (205, 200, 190)
+SCALE_RGB = (60, 60, 60)
+FRAME_REACH = 3.0  # times the median distance of the instances from their median centre
+FRAME_MIN_M = 2.5  # the framed radius is never smaller (metres)
 VIEW_TITLES = {"overlay": "overlay on the input image",
                "side": "side view: from the right, camera at LEFT",
                "top": "top view: from above, camera at BOTTOM"}
@@ -106,41 +113,99 @@ def _colours(scene: Scene, state: str, method: str | None) -> list[tuple[int, in
     return [pick(k) for k in range(len(scene.instances))]
 
 
-def shared_views(states: dict[str, Scene], method: str | None, size: int
-                 ) -> dict[str, dict[str, np.ndarray]]:
-    """state -> view -> (size, size, 3) picture; side and top share one framing."""
+def framed_instances(states: dict[str, Scene]) -> dict[str, list[int]]:
+    """state -> indices of the instances inside the shared framing (see the module doc)."""
+    centres = {st: [np.asarray(i.vertices, np.float64).mean(0) for i in sc.instances]
+               for st, sc in states.items()}
+    every = np.array([c for cs in centres.values() for c in cs]).reshape(-1, 3)
+    if len(every) == 0:
+        return {st: [] for st in states}
+    middle = np.median(every, axis=0)
+    spread = float(np.median(np.linalg.norm(every - middle, axis=1)))
+    reach = max(FRAME_MIN_M, FRAME_REACH * spread)
+    return {st: [k for k, c in enumerate(cs) if np.linalg.norm(c - middle) <= reach]
+            for st, cs in centres.items()}
+
+
+def left_out(states: dict[str, Scene], framed: dict[str, list[int]]) -> list[str]:
+    """'state: kind/category k, D m from the camera' for each instance outside the framing."""
+    out = []
+    for st, scene in states.items():
+        for k, inst in enumerate(scene.instances):
+            if k not in framed[st]:
+                far = float(np.linalg.norm(np.asarray(inst.vertices).mean(0)))
+                what = "person" if inst.kind == "human" else (inst.category or "object")
+                out.append(f"{STATE_TITLES.get(st, st)}: {what} {k}, {far:.1f} m from the camera")
+    return out
+
+
+def scale_bar(points: np.ndarray, floor_y: float) -> tuple[np.ndarray, np.ndarray, float]:
+    """A bar along x on the ground at the points' centre: (8, 3) vertices, (12, 3) faces and
+    its length (1, 2 or 5 times a power of ten, about a fifth of the framed width)."""
+    width = float(np.ptp(points[:, [0, 2]], axis=0).max())
+    target = max(width / 5.0, 1e-3)
+    power = 10.0 ** np.floor(np.log10(target))
+    length = float(max(m * power for m in (1.0, 2.0, 5.0) if m * power <= target * 1.0001))
+    centre = np.median(points, axis=0)
+    t = 0.02 * length
+    x0, z0 = centre[0] - length / 2, centre[2]
+    xs, ys, zs = (x0, x0 + length), (floor_y - t, floor_y), (z0 - t, z0 + t)
+    verts = np.array([[x, y, z] for x in xs for y in ys for z in zs], np.float32)
+    quads = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
+    faces = np.array([t for a, b, c, d in quads for t in ((a, b, c), (a, c, d))])
+    return verts, faces, length
+
+
+@dataclass(frozen=True)
+class SceneViews:
+    pictures: dict[str, dict[str, np.ndarray]]  # state -> view -> (size, size, 3)
+    scale_m: float  # the scale bar's length
+    left_out: list[str]  # instances outside the side and top views' framing
+    camera_drawn: bool  # False when the camera is too far from the framed instances
+
+
+def shared_views(states: dict[str, Scene], method: str | None, size: int) -> SceneViews:
+    """Every state's overlay, and side and top views in one framing (see the module doc)."""
     from recon.render.shaded import shade
     from recon.render.views import SIDE, TOP, VIEW_BACKGROUND, fit_view, scene_views
 
-    meshes = {s: [np.asarray(i.vertices, np.float32) for i in sc.instances]
+    framed = framed_instances(states)
+    meshes = {s: [np.asarray(sc.instances[k].vertices, np.float32) for k in framed[s]]
               for s, sc in states.items()}
     every = [v for vs in meshes.values() for v in vs]
     if not every:
         raise ReconError("no meshes to draw")
-    points = np.concatenate([*every, np.zeros((1, 3), np.float32)])
-    humans = [np.asarray(i.vertices) for sc in states.values() for i in sc.instances
-              if i.kind == "human"]
+    points = np.concatenate(every)
+    humans = [np.asarray(sc.instances[k].vertices) for s, sc in states.items()
+              for k in framed[s] if sc.instances[k].kind == "human"]
     floor = float(np.concatenate(humans)[:, 1].max()) if humans else float(points[:, 1].max())
     extent = float(np.ptp(points, axis=0).max())
-    cam_v, cam_f = camera_marker(max(0.15, 0.05 * extent))
-    ground_v, ground_f = ground_slab(points, floor)
-    props = [cam_v, ground_v]
+    props_v, props_f, props_rgb = [], [], []
+    if float(np.linalg.norm(np.median(points, axis=0))) <= 2.0 * max(extent, 1.0):
+        cam_v, cam_f = camera_marker(max(0.15, 0.05 * extent))
+        props_v, props_f, props_rgb = [cam_v], [cam_f], [CAMERA_RGB]
+    ground_v, ground_f = ground_slab(np.concatenate([points, *props_v]), floor)
+    bar_v, bar_f, bar_m = scale_bar(points, floor)
+    props_v += [ground_v, bar_v]
+    props_f += [ground_f, bar_f]
+    props_rgb += [GROUND_RGB, SCALE_RGB]
     out: dict[str, dict[str, np.ndarray]] = {}
     for state, scene in states.items():
         colours = _colours(scene, state, method)
         out[state] = {"overlay": scene_views(scene, size, colours, supersample=2)["overlay"]}
     for view, rotation in (("side", SIDE), ("top", TOP)):
-        moved, camera = fit_view([*props, *every], rotation, size)
-        at = len(props)
+        moved, camera = fit_view([*props_v, *every], rotation, size)
+        at = len(props_v)
         for state, scene in states.items():
             mine = moved[at:at + len(meshes[state])]
             at += len(meshes[state])
+            colours = _colours(scene, state, method)
             out[state][view] = shade(
-                [*moved[:len(props)], *mine],
-                [cam_f, ground_f, *[np.asarray(i.faces) for i in scene.instances]], camera,
-                [CAMERA_RGB, GROUND_RGB, *_colours(scene, state, method)], supersample=2,
+                [*moved[:len(props_v)], *mine],
+                [*props_f, *[np.asarray(scene.instances[k].faces) for k in framed[state]]],
+                camera, [*props_rgb, *[colours[k] for k in framed[state]]], supersample=2,
                 background_colour=VIEW_BACKGROUND)
-    return out
+    return SceneViews(out, bar_m, left_out(states, framed), bool(props_rgb[0] == CAMERA_RGB))
 
 
 def read_states(job: Job, scene: str) -> dict[str, Scene]:
@@ -164,9 +229,10 @@ def scene_picture(job: Job, scene: str, path: Path, size: int = 384, title: str 
     """Render ``scene``'s init, result and ground truth of ``job`` into ``path``.
     Raises :class:`ReconError` when a scene folder cannot be read."""
     states = read_states(job, scene)
-    views = shared_views(states, job.method, size)
+    drawn = shared_views(states, job.method, size)
+    views = drawn.pictures
     cols = ("overlay", "side", "top")
-    fig = new_figure((4.0 * len(cols), 3.7 * len(states)))
+    fig = new_figure((4.0 * len(cols), 3.7 * len(states) + 0.3 * bool(drawn.left_out)))
     axes = fig.subplots(len(states), len(cols), squeeze=False)
     for row, state in enumerate(states):
         for col, view in enumerate(cols):
@@ -174,12 +240,23 @@ def scene_picture(job: Job, scene: str, path: Path, size: int = 384, title: str 
             ax.imshow(views[state][view])
             ax.set_title(f"{STATE_TITLES[state]}: {VIEW_TITLES[view]}", fontsize=8)
             ax.axis("off")
-    r, g = method_rgb(job.method), gt_rgb()
-    fig.suptitle(f"{scene} ({job.label}){' — ' + title if title else ''}\n"
-                 f"grey = initialisation, RGB{r} = {job.method}, RGB{g} = ground truth; "
-                 "dark pyramid = camera, slab = ground", fontsize=9)
-    fig.tight_layout()
+    r = method_rgb(job.method)
+    legend = f"grey = initialisation, RGB{r} = {job.method}"
+    if "gt" in states:
+        legend += f", RGB{gt_rgb()} = ground truth"
+    props = ("dark pyramid = camera, " if drawn.camera_drawn else "") + "slab = ground, "
+    fig.suptitle(f"{scene} ({job.label}){' — ' + title if title else ''}\n{legend}; {props}"
+                 f"dark bar = {_metres(drawn.scale_m)}", fontsize=9)
+    if drawn.left_out:
+        fig.text(0.5, 0.005, "outside the side and top views: " + "; ".join(drawn.left_out[:6])
+                 + (f"; and {len(drawn.left_out) - 6} more" if len(drawn.left_out) > 6 else ""),
+                 ha="center", va="bottom", fontsize=7)
+    fig.tight_layout(rect=(0, 0.03 if drawn.left_out else 0, 1, 1))
     save_figure(fig, path)
+
+
+def _metres(value: float) -> str:
+    return f"{value:g} m" if value >= 1 else f"{value * 100:g} cm"
 
 
 def render_gallery(job: Job, entries: list[GalleryEntry], folder: Path, size: int,

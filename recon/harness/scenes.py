@@ -7,6 +7,7 @@ from pathlib import Path
 from omegaconf import DictConfig
 
 from recon.errors import ReconError, input_error
+from recon.inputs.photo_suite import NAME as PHOTO_SUITE
 
 
 def is_scene_folder(folder: Path) -> bool:
@@ -18,9 +19,14 @@ def is_scene_folder(folder: Path) -> bool:
 
 def data_root(cfg: DictConfig) -> Path:
     """``data.root``, or the built-in suite (generated into the cache on first use)."""
+    if cfg.data.root is None and cfg.data.get("suite") == PHOTO_SUITE:
+        from recon.inputs.photo_suite import ensure_photo_suite
+
+        return ensure_photo_suite(cfg.get("cache", {}).get("dir"))
     if cfg.data.root is None and cfg.data.detector == "coco":
         raise input_error("config", "data.root", None, "the folder of scene folders that "
-                          "recon-prepare wrote (data.detector=coco reads their detections)")
+                          f"recon-prepare wrote (data.detector=coco reads their detections), "
+                          f"or data.suite={PHOTO_SUITE} (data=coco)")
     if cfg.data.root is None:
         from recon.data.suite import default_suite_root
 
