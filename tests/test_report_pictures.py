@@ -7,7 +7,8 @@ from __future__ import annotations
 import numpy as np
 import trimesh
 
-from eval.report.pictures import framed_instances, left_out, scale_bar, shared_views
+from eval.framing import framed_instances
+from eval.report.pictures import left_out, scale_bar, shared_views
 from recon.scene import Camera, Instance, Scene
 
 

@@ -3,10 +3,9 @@ a PNG with rows = initialisation, final result and ground truth, columns = the o
 input image, a side view and a top view.
 
 The side and top views of all rows share ONE 3D framing, so init, final and ground truth can
-be compared by position and size. The framing holds the instances that matter: every instance
-whose centre lies within :data:`FRAME_REACH` of the instances' median centre (at least
-:data:`FRAME_MIN_M`), so one far-off object does not shrink the rest to dots; the instances
-left out are named under the picture with their distance. Each view draws the ground plane (a
+be compared by position and size. The framing holds the instances that matter
+(``eval.framing``), so one far-off object does not shrink the rest to dots; the instances left
+out are named under the picture with their distance. Each view draws the ground plane (a
 slab under the lowest human foot), the input camera (a dark pyramid at the origin, opening
 along +z) when it is near enough to frame, and a scale bar on the ground (a dark bar of the
 length named in the caption, at the framed instances' centre). Meshes are coloured by what they
@@ -23,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from eval.aggregate import Job, SweepTable
+from eval.framing import framed_instances
 from eval.report.plots import new_figure, ok_scenes, safe_name, save_figure
 from eval.report.tables import HIGHER_IS_BETTER, metric_values
 from recon.categories import hsv_to_rgb
@@ -41,8 +41,6 @@ INIT_GREY = (160, 160, 160)
 CAMERA_RGB = (40, 40, 40)
 GROUND_RGB = (205, 200, 190)
 SCALE_RGB = (60, 60, 60)
-FRAME_REACH = 3.0  # times the median distance of the instances from their median centre
-FRAME_MIN_M = 2.5  # the framed radius is never smaller (metres)
 VIEW_TITLES = {"overlay": "overlay on the input image",
                "side": "side view: from the right, camera at LEFT",
                "top": "top view: from above, camera at BOTTOM"}
@@ -111,20 +109,6 @@ def _colours(scene: Scene, state: str, method: str | None) -> list[tuple[int, in
         return [INIT_GREY] * len(scene.instances)
     pick = gt_rgb if state == "gt" else (lambda k: method_rgb(method, k))
     return [pick(k) for k in range(len(scene.instances))]
-
-
-def framed_instances(states: dict[str, Scene]) -> dict[str, list[int]]:
-    """state -> indices of the instances inside the shared framing (see the module doc)."""
-    centres = {st: [np.asarray(i.vertices, np.float64).mean(0) for i in sc.instances]
-               for st, sc in states.items()}
-    every = np.array([c for cs in centres.values() for c in cs]).reshape(-1, 3)
-    if len(every) == 0:
-        return {st: [] for st in states}
-    middle = np.median(every, axis=0)
-    spread = float(np.median(np.linalg.norm(every - middle, axis=1)))
-    reach = max(FRAME_MIN_M, FRAME_REACH * spread)
-    return {st: [k for k, c in enumerate(cs) if np.linalg.norm(c - middle) <= reach]
-            for st, cs in centres.items()}
 
 
 def left_out(states: dict[str, Scene], framed: dict[str, list[int]]) -> list[str]:

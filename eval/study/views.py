@@ -4,7 +4,8 @@ default; the top view on request).
 
 The side and top views of BOTH sides share one framing, fitted around the meshes of both
 reconstructions, so depth and size compare between left and right (a reconstruction twice as
-far away looks smaller, not equally framed).
+far away looks smaller, not equally framed). The framing holds the instances that matter
+(``eval.framing``): an instance far from all the others is left out of those views.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from eval.framing import framed_instances
 from recon.errors import ReconError
 from recon.scene import Scene
 
@@ -44,7 +46,10 @@ def pair_panels(left: Scene, right: Scene, size: int, views: Sequence[str] = DEF
         raise ReconError(f"views {list(views)}; expected some of {list(VIEW_NAMES)}")
     scenes = (left, right)
     pictures = [{"overlay": scene_views(sc, size=size)["overlay"]} for sc in scenes]
-    meshes = [[np.asarray(i.vertices, np.float32) for i in sc.instances] for sc in scenes]
+    framed = framed_instances({"left": left, "right": right})
+    kept = (framed["left"], framed["right"])
+    meshes = [[np.asarray(sc.instances[k].vertices, np.float32) for k in ks]
+              for sc, ks in zip(scenes, kept, strict=True)]
     if not meshes[0] + meshes[1]:
         raise ReconError("neither side of the trial has a mesh to draw")
     for name, rotation in (("side", SIDE), ("top", TOP)):
@@ -53,8 +58,10 @@ def pair_panels(left: Scene, right: Scene, size: int, views: Sequence[str] = DEF
         moved, camera = fit_view(meshes[0] + meshes[1], rotation, size)
         parts = (moved[:len(meshes[0])], moved[len(meshes[0]):])
         for k, sc in enumerate(scenes):
-            pictures[k][name] = shade(parts[k], [np.asarray(i.faces) for i in sc.instances],
-                                      camera, default_colours(sc), supersample=2,
+            colours = default_colours(sc)
+            pictures[k][name] = shade(parts[k], [np.asarray(sc.instances[j].faces)
+                                                 for j in kept[k]],
+                                      camera, [colours[j] for j in kept[k]], supersample=2,
                                       background_colour=VIEW_BACKGROUND)
     return (hstack([pictures[0][v] for v in views]), hstack([pictures[1][v] for v in views]))
 
