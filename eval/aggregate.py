@@ -24,6 +24,7 @@ from typing import Any
 import pandas as pd
 import yaml
 
+from eval.identity import job_identity
 from recon.errors import ReconError
 from recon.harness.layout import JobLayout
 from recon.harness.status import JobStatus, SceneStatus
@@ -57,6 +58,13 @@ class Job:
     finished: str | None = None
     group: str | None = None  # the ablation's group (``ablation.group``: paper | extra)
     data_root: Path | None = None  # where the job's scene folders (and their gt/) are
+    run_key: str | None = None  # status.json's run_key (resolved config + code)
+    identity: str | None = None  # what it computes, whatever scenes it ran: eval.identity
+
+    @property
+    def scene_names(self) -> frozenset[str]:
+        """The scenes the job ran (status.json's, failed ones included)."""
+        return frozenset(s.name for s in self.scenes)
 
     @property
     def label(self) -> str:
@@ -85,6 +93,8 @@ class SweepTable:
     problems: tuple[str, ...]  # missing or corrupt files, each naming its path
     commands: tuple[str, ...]  # the recon-run command line(s) that made the sweep
     kinds: dict[str, str] = field(default_factory=dict)  # scene -> kind (gt meta "kind")
+    merged: dict[str, tuple[str, ...]] = field(default_factory=dict)  # row job -> merged jobs
+    merge_notes: tuple[str, ...] = ()  # values that differed between merged jobs
 
     def job(self, name: str) -> Job:
         for job in self.jobs:
@@ -142,8 +152,11 @@ def read_job(folder: Path, problems: list[str]) -> Job:
         tau = _number(status.iou_threshold)
     seed = _number(_dig(config, "optim.seed"))
     group = _dig(config, "ablation.group")
+    code = status.code_version if status is not None else None
     extra = {"group": None if group is None else str(group),
-             "data_root": _data_root(config)}
+             "data_root": _data_root(config),
+             "run_key": (status.run_key or None) if status is not None else None,
+             "identity": job_identity(config, code) if config and code else None}
     if status is None:
         return Job(name, folder, "unknown", method, ablation, tau,
                    None if seed is None else int(seed), overrides=overrides, **extra)

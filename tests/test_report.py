@@ -93,7 +93,7 @@ def test_table3_gives_paired_deltas_and_the_automatic_proxy_score(built):
     z = stats.norm.ppf(0.975)
     low = (1 + z * z / 6 - z * math.sqrt(z * z / 36)) / (1 + z * z / 3)  # Wilson, 3 of 3
     # Ground truth exists, so the judge decides by the ground-truth errors, never E-metrics.
-    assert cells[12:] == ["proxy:ground-truth", "100.0", f"[{100 * low:.1f}, 100.0]",
+    assert cells[12:17] == ["proxy:ground-truth", "100.0", f"[{100 * low:.1f}, 100.0]",
                           "3 (3/0/0)", "0.25"]
     partial = [ln for ln in text.splitlines() if ln.startswith("| ours | 0.1 | no_depth |")]
     assert "-14 [" in partial[0] and "(n=2)" in partial[0] and "| 2 (0/0/2) |" in partial[0]

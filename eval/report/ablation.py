@@ -9,10 +9,11 @@ whether its name is in :data:`PAPER_ABLATIONS` — the one list of the paper's a
 from __future__ import annotations
 
 import random
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from eval.aggregate import Job, SweepTable
 from eval.forced_choice import Comparison, Response
+from eval.report.deltas import ROBUST_DELTAS, paired_delta, scenes_note
 from eval.report.judge import AUTO, check_basis, delta_values, judge_note, judge_pair, judged_cells
 from eval.report.stats import NOT_AVAILABLE, Summary, interval, number, summarise
 from eval.report.tables import TABLE_METRICS, UNITS, usable_jobs
@@ -43,6 +44,8 @@ class AblationRow:
     comparisons: dict[str, Comparison]  # judge basis -> tally
     responses: tuple[Response, ...]
     skipped: tuple[str, ...]
+    robust: dict[str, Summary] = field(default_factory=dict)  # Delta title -> ablation − full
+    scenes: str = ""  # empty when both ran the same scenes (deltas.scenes_note)
 
 
 def ablation_rows(sweep: SweepTable, basis: str = AUTO, seed: int = 0
@@ -71,8 +74,10 @@ def _row(sweep: SweepTable, ref: Job, job: Job, basis: str, rng: random.Random) 
     ablation = str(job.ablation)
     study = f"ablation:{job.method}:tau={job.tau}:seed={job.seed}"
     judged = judge_pair(sweep, ref, job, REFERENCE, ablation, study, basis, rng)
+    robust = {d.title: paired_delta(sweep, ref, job, d) for d in ROBUST_DELTAS}
     return AblationRow(job.method, job.tau, ablation, ablation_group(job), ref.name, job.name,
-                       deltas, judged.comparisons, judged.responses, judged.skipped)
+                       deltas, judged.comparisons, judged.responses, judged.skipped, robust,
+                       scenes_note(sweep, ref, job))
 
 
 def delta_cell(summary: Summary) -> str:
@@ -85,19 +90,24 @@ def delta_cell(summary: Summary) -> str:
 
 def _block(rows: list[AblationRow]) -> list[str]:
     heads = [f"Δ {m} ({UNITS[m]})" for m in TABLE_METRICS]
+    more = [f"Δ {d.title} ({d.unit})" for d in ROBUST_DELTAS] + ["scenes"]
     lines = ["| method | τ | ablation | " + " | ".join(heads) + " | judge | AUTOMATIC proxy "
-             f"score {REFERENCE} (%) | Wilson 95 % | n (W/T/L) | sign p |",
-             "|---|---:|---|" + "---:|" * len(heads) + "---|---:|---|---:|---:|"]
+             f"score {REFERENCE} (%) | Wilson 95 % | n (W/T/L) | sign p | " + " | ".join(more)
+             + " |",
+             "|---|---:|---|" + "---:|" * len(heads) + "---|---:|---|---:|---:|"
+             + "---:|" * len(ROBUST_DELTAS) + "---|"]
     for r in rows:
         deltas = " | ".join(delta_cell(r.deltas[m]) for m in TABLE_METRICS)
+        robust = " | ".join(delta_cell(r.robust[d.title]) for d in ROBUST_DELTAS)
         tau = NOT_AVAILABLE if r.tau is None else f"{r.tau:g}"
         judges = sorted(r.comparisons) or [None]
         for k, basis in enumerate(judges):
             first = f"| {r.method} | {tau} | {r.ablation} | {deltas} |" if k == 0 else \
                 "| | | |" + " |" * len(heads)
+            last = f" {robust} | {r.scenes or 'same'} |" if k == 0 else " |" * len(more)
             judge = f"proxy:{basis}" if basis else NOT_AVAILABLE
             c = r.comparisons.get(basis) if basis else None
-            lines.append(f"{first} {judge} | {judged_cells(c)} |")
+            lines.append(f"{first} {judge} | {judged_cells(c)} |{last}")
     return lines
 
 
@@ -115,6 +125,10 @@ def ablation_table(rows: list[AblationRow], basis: str, seed: int) -> str:
     lines += [f"Δ = ablation − {REFERENCE}, paired over the scenes where both jobs have a value: "
               "mean [percentile bootstrap 95 % interval] (n = such scenes). For the error "
               "metrics a positive Δ means the ablation is worse; for PCDR a negative Δ does. "
+              "*median*: the median over scenes of the per-scene difference, bootstrap "
+              "interval over scenes; *catastrophes*: the difference of the pooled rates "
+              "(Table 1b), in percentage points. *scenes*: `same` when both ran the same "
+              f"scenes, else `k common of the ablation's / {REFERENCE}'s`. "
               f"Blocks: `ablation.group` of the job's config, else the paper's list "
               f"({', '.join(PAPER_ABLATIONS)}); anything else is an extra.", "",
               judge_note(REFERENCE, seed, basis, skipped)]

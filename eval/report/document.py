@@ -12,9 +12,10 @@ from urllib.parse import quote
 from eval.aggregate import Job, SweepTable, load_sweep
 from eval.forced_choice import write_responses
 from eval.metrics import METRIC_DESCRIPTIONS
-from eval.report import ablation, plots, tables, versus
+from eval.report import ablation, plots, robust, tables, versus
 from eval.report.pictures import render_gallery, worst_scenes
 from eval.report.stats import number
+from eval.rows import merge_duplicates
 from recon.errors import ReconError
 
 DEFAULT_TAU = 0.3
@@ -209,9 +210,16 @@ def _picture_section(sweep: SweepTable, job: Job | None, folder: Path, options: 
     return "\n".join(text)
 
 
+DEFINED_METRICS = (*tables.TABLE_METRICS, "trans_err_H_m", "trans_err_O_m",
+                   "catastrophe_rate_H", "catastrophe_rate_O", "depth_rel_err_H",
+                   "depth_rel_err_O")
+
+
 def _definitions() -> str:
     lines = ["## Metric definitions", ""]
-    lines += [f"- **{m}**: {METRIC_DESCRIPTIONS.get(m, '')}" for m in tables.TABLE_METRICS]
+    lines += [f"- **{m}**: {METRIC_DESCRIPTIONS.get(m, '')}" for m in DEFINED_METRICS]
+    lines += ["- **<metric>[<category>]**: the metric over the objects of one category.", "",
+              "Definitions and the conventions behind them: `docs/metrics.md`."]
     return "\n".join(lines) + "\n"
 
 
@@ -236,13 +244,17 @@ def write_report(sweep_path: str | Path, output: str | Path | None = None,
     files: list[Path] = []
     problems = list(sweep.problems)
     job = representative_job(sweep)
+    rows = merge_duplicates(sweep)  # the tables' rows: duplicate jobs merged
     generated = datetime.now().astimezone().isoformat(timespec="seconds")
     parts = [header(sweep, generated, options.command),
-             "## Table 1: metrics per method (paired)\n\n" + tables.table1(sweep),
-             "## Table 1 by scene kind\n\n" + tables.kind_blocks(sweep),
-             _versus_section(sweep, folder, options, files),
-             _ablation_section(sweep, folder, options, files),
-             _tau_section(sweep, folder, files),
+             "## Table 1: metrics per method (paired)\n\n" + tables.table1(rows),
+             "## Table 1b: medians, catastrophes and relative depth errors (paired)\n\n"
+             + robust.robust_section(rows),
+             "## Objects by category\n\n" + robust.category_section(rows),
+             "## Table 1 by scene kind\n\n" + tables.kind_blocks(rows),
+             _versus_section(rows, folder, options, files),
+             _ablation_section(rows, folder, options, files),
+             _tau_section(rows, folder, files),
              _loss_section(job, folder, files, problems),
              _picture_section(sweep, job, folder, options, files, problems),
              "## Timings\n\n" + tables.timing_tables(sweep),

@@ -1,10 +1,14 @@
-"""Means over scenes with an interval fit for the quantity, and how a report shows them.
+"""Means and medians over scenes with an interval fit for the quantity, pooled rates, and
+how a report shows them.
 
-Means get a percentile bootstrap 95 % interval (resampling scenes with a fixed seed): the
-resampled means of values in [0, 100] stay in [0, 100], so an interval of a percentage never
-leaves its range (a t-interval on 3 scenes gives "60 ± 68"). Proportions of judgements get
+Means and medians (and the median of paired differences) get a percentile bootstrap 95 %
+interval (resampling scenes with a fixed seed): the resampled means of values in [0, 100]
+stay in [0, 100], so an interval of a percentage never leaves its range (a t-interval on 3
+scenes gives "60 ± 68"). Proportions of judgements get
 Wilson's score interval (:func:`eval.forced_choice.wilson_interval`). The bounds of every
-metric are in :data:`BOUNDS`; intervals are clipped to them as well.
+metric are in :data:`BOUNDS`; intervals are clipped to them as well. A rate pooled over
+scenes (catastrophes among all matched instances: sum of counts over sum of instances, not a
+mean of per-scene shares) gets the same bootstrap, resampling scenes with their counts.
 """
 
 from __future__ import annotations
@@ -24,12 +28,20 @@ NOT_AVAILABLE = "n/a"
 
 @dataclass(frozen=True)
 class Summary:
-    """Mean of the finite values, its 95 % interval [low, high] (NaN when n < 2) and n."""
+    """An estimate over scenes, its 95 % interval [low, high] (NaN when n < 2) and n scenes.
+
+    ``mean`` holds the estimate: the mean for :func:`summarise`, the median for
+    :func:`summarise_median`, the pooled rate for :func:`pooled_rate` (``value`` names it
+    neutrally)."""
 
     mean: float
     low: float
     high: float
     n: int
+
+    @property
+    def value(self) -> float:
+        return self.mean
 
     @property
     def available(self) -> bool:
@@ -53,21 +65,87 @@ def summarise(values: Iterable[float], bounds: tuple[float, float] | None = None
               seed: int = BOOTSTRAP_SEED) -> Summary:
     """Mean and bootstrap 95 % interval of the finite ``values`` (NaN / None are not
     available), clipped to ``bounds`` (low, high) when given."""
-    data = finite(values)
+    return _bootstrapped(finite(values), np.mean, bounds, seed)
+
+
+def summarise_median(values: Iterable[float], bounds: tuple[float, float] | None = None,
+                     seed: int = BOOTSTRAP_SEED) -> Summary:
+    """Median and bootstrap 95 % interval of the finite ``values``; of paired differences,
+    the median difference (not the difference of the medians)."""
+    return _bootstrapped(finite(values), np.median, bounds, seed)
+
+
+def _bootstrapped(data: np.ndarray, statistic, bounds: tuple[float, float] | None,
+                  seed: int) -> Summary:
     n = len(data)
     if n == 0:
         return Summary(math.nan, math.nan, math.nan, 0)
-    mean = float(data.mean())
+    value = float(statistic(data))
     if n < 2:
-        return Summary(mean, math.nan, math.nan, 1)
-    if float(np.ptp(data)) <= 1e-12 * max(1.0, abs(mean)):  # equal up to rounding noise
-        return Summary(mean, mean, mean, n)
+        return Summary(value, math.nan, math.nan, 1)
+    if float(np.ptp(data)) <= 1e-12 * max(1.0, abs(value)):  # equal up to rounding noise
+        return Summary(value, value, value, n)
     rng = np.random.default_rng(seed)
-    means = data[rng.integers(0, n, size=(BOOTSTRAP_RESAMPLES, n))].mean(axis=1)
-    low, high = (float(q) for q in np.percentile(means, [2.5, 97.5]))
+    draws = statistic(data[rng.integers(0, n, size=(BOOTSTRAP_RESAMPLES, n))], axis=1)
+    return _clipped(value, draws, n, bounds)
+
+
+def _clipped(value: float, draws: np.ndarray, n: int,
+             bounds: tuple[float, float] | None) -> Summary:
+    low, high = (float(q) for q in np.percentile(draws, [2.5, 97.5]))
     if bounds is not None:
         low, high = max(low, bounds[0]), min(high, bounds[1])
-    return Summary(mean, min(low, mean), max(high, mean), n)
+    return Summary(value, min(low, value), max(high, value), n)
+
+
+def pooled_rate(counts: Iterable[float], totals: Iterable[float],
+                seed: int = BOOTSTRAP_SEED) -> Summary:
+    """100 x sum(counts) / sum(totals) over the scenes (pairs of finite values with a
+    positive total), with a bootstrap 95 % interval resampling scenes; n = scenes."""
+    num, den = _counts(counts, totals)
+    return _pooled(num[:, None], den[:, None], seed, (0.0, 100.0))
+
+
+def paired_rate_difference(counts_a, totals_a, counts_b, totals_b,
+                           seed: int = BOOTSTRAP_SEED) -> Summary:
+    """Pooled rate of b minus pooled rate of a (percentage points) over the same scenes
+    (given in the same order), the scenes resampled together."""
+    num_a, den_a = np.asarray(counts_a, float), np.asarray(totals_a, float)
+    num_b, den_b = np.asarray(counts_b, float), np.asarray(totals_b, float)
+    keep = (np.isfinite(num_a) & np.isfinite(den_a) & np.isfinite(num_b) & np.isfinite(den_b)
+            & (den_a > 0) & (den_b > 0))
+    num = np.stack([num_a[keep], num_b[keep]], axis=1)  # (n, 2)
+    den = np.stack([den_a[keep], den_b[keep]], axis=1)
+    return _pooled(num, den, seed, None, difference=True)
+
+
+def _counts(counts, totals) -> tuple[np.ndarray, np.ndarray]:
+    num, den = np.asarray(list(counts), float), np.asarray(list(totals), float)
+    keep = np.isfinite(num) & np.isfinite(den) & (den > 0)
+    return num[keep], den[keep]
+
+
+def _pooled(num: np.ndarray, den: np.ndarray, seed: int, bounds, difference: bool = False
+            ) -> Summary:
+    """num, den: (n scenes, k columns); the rate per column (or column 1 - column 0)."""
+    n = len(num)
+    if n == 0:
+        return Summary(math.nan, math.nan, math.nan, 0)
+
+    def rate(a: np.ndarray, b: np.ndarray) -> np.ndarray:  # (..., n, k) -> (..., k)
+        return 100.0 * a.sum(axis=-2) / np.maximum(b.sum(axis=-2), 1e-300)
+
+    def stat(r: np.ndarray) -> np.ndarray:
+        return r[..., 1] - r[..., 0] if difference else r[..., 0]
+
+    value = float(stat(rate(num, den)))
+    if n < 2:
+        return Summary(value, math.nan, math.nan, 1)
+    index = np.random.default_rng(seed).integers(0, n, size=(BOOTSTRAP_RESAMPLES, n))
+    draws = stat(rate(num[index], den[index]))
+    if float(np.ptp(draws)) <= 1e-12 * max(1.0, abs(value)):
+        return Summary(value, value, value, n)
+    return _clipped(value, draws, n, bounds)
 
 
 def number(value: float, digits: int = 3) -> str:

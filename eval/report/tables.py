@@ -17,7 +17,9 @@ import pandas as pd
 
 from eval.aggregate import Job, SweepTable
 from eval.metrics import E_METRICS
+from eval.report.scene_sets import group_heading, groups_note, scene_groups
 from eval.report.stats import CI_METHOD, NOT_AVAILABLE, Summary, cell, number, summarise
+from eval.rows import merge_line
 from recon.harness.layout import JobLayout
 
 GT_METRICS: tuple[str, ...] = ("PCDR", "trans_err_m", "rot_err_deg", "rot_err_sym_deg",
@@ -106,13 +108,39 @@ def _header(first: str, metrics: Sequence[str]) -> list[str]:
 
 
 def table1(sweep: SweepTable, metrics: Sequence[str] = TABLE_METRICS,
-           scenes: Sequence[str] | None = None, note: bool = True) -> str:
+           scenes: Sequence[str] | None = None, note: bool = True, merges: bool = True
+           ) -> str:
     """Jobs x metrics, paired: per column the mean and 95 % interval over the scenes where
-    EVERY row has a value (n in the first row), the best mean in bold."""
+    EVERY row has a value (n in the first row), the best mean in bold. Rows that ran on
+    different scene sets get one such table per set (:mod:`eval.report.scene_sets`)."""
     jobs = compared_jobs(sweep)
     if not jobs:
         return "No job finished with results.\n"
     labels = row_labels(jobs)
+    groups = scene_groups(sweep, jobs, scenes)
+    lines: list[str] = []
+    for k, group in enumerate(groups):
+        if len(groups) > 1:
+            lines += [f"**{group_heading(group, k)}**", ""]
+        rows = {j.name: group.label(j, labels[j.name]) for j in group.jobs}
+        lines += paired_table(sweep, list(group.jobs), metrics, group.scenes, rows)
+        lines.append("")
+    lines += merge_lines(sweep, jobs, labels) if merges else []
+    if len(groups) > 1:
+        lines += [groups_note(groups), ""]
+    if note:
+        lines += ["Paired: each column is taken over the same scenes for every row — those "
+                  "where every row has a value (n in the first row) — so the means compare. "
+                  f"Each cell: mean [{CI_METHOD}]. ↓ lower is better, ↑ higher is better; the "
+                  "best mean per column is bold (when at least two rows have one). "
+                  f"{NOT_AVAILABLE} = no scene where every row has a value (e.g. no candidate "
+                  "pair, or no ground truth)."]
+    return "\n".join(lines).rstrip("\n") + "\n"
+
+
+def paired_table(sweep: SweepTable, jobs: list[Job], metrics: Sequence[str],
+                 scenes: Sequence[str] | None, labels: dict[str, str]) -> list[str]:
+    """The markdown lines of one paired table of ``jobs`` over ``scenes``."""
     columns = {m: paired_summaries(sweep, jobs, m, scenes) for m in metrics}
     best = {m: best_rows(columns[m][1], m) if columns[m][0] else set() for m in metrics}
     lines = _header("method / ablation / τ", metrics)
@@ -122,14 +150,14 @@ def table1(sweep: SweepTable, metrics: Sequence[str] = TABLE_METRICS,
         cells = [cell(columns[m][1][j.name], j.name in best[m], show_n=False)
                  if columns[m][0] else NOT_AVAILABLE for m in metrics]
         lines.append(f"| {labels[j.name]} | " + " | ".join(cells) + " |")
-    if note:
-        lines += ["", "Paired: each column is taken over the same scenes for every row — those "
-                  "where every row has a value (n in the first row) — so the means compare. "
-                  f"Each cell: mean [{CI_METHOD}]. ↓ lower is better, ↑ higher is better; the "
-                  "best mean per column is bold (when at least two rows have one). "
-                  f"{NOT_AVAILABLE} = no scene where every row has a value (e.g. no candidate "
-                  "pair, or no ground truth)."]
-    return "\n".join(lines) + "\n"
+    return lines
+
+
+def merge_lines(sweep: SweepTable, jobs: Sequence[Job], labels: dict[str, str]) -> list[str]:
+    """A line per row merged from duplicate jobs, and any disagreement between them."""
+    out = [f"- {line}" for j in jobs if (line := merge_line(sweep, labels[j.name], j.name))]
+    out += [f"- {note}" for note in sweep.merge_notes]
+    return out + [""] if out else []
 
 
 UNKNOWN_KIND = "unknown"
@@ -148,7 +176,7 @@ def kind_blocks(sweep: SweepTable, metrics: Sequence[str] = TABLE_METRICS) -> st
     for kind in sorted(by_kind, key=lambda k: (k == UNKNOWN_KIND, k)):
         members = by_kind[kind]
         out += [f"### Kind `{kind}` ({len(members)} scene(s))", "",
-                table1(sweep, metrics, members, note=False)]
+                table1(sweep, metrics, members, note=False, merges=False)]
     out.append("Each block as Table 1 (paired, bootstrap intervals), over the scenes of one kind "
                "(the ground truth's `meta.kind`).")
     return "\n".join(out) + "\n"

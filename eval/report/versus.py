@@ -9,12 +9,13 @@ where ground truth exists), and — for each study folder given — the people's
 from __future__ import annotations
 
 import random
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from eval.aggregate import Job, SweepTable
 from eval.forced_choice import Comparison, Response, markdown_table, tally
 from eval.report.ablation import delta_cell
+from eval.report.deltas import ROBUST_DELTAS, Delta, paired_delta, scenes_note
 from eval.report.judge import check_basis, delta_values, judge_note, judge_pair, judged_cells
 from eval.report.stats import NOT_AVAILABLE, Summary, summarise
 from eval.report.tables import UNITS, usable_jobs
@@ -22,6 +23,9 @@ from recon.errors import ReconError
 
 OURS = "ours"
 DELTA_METRICS = ("PCDR", "trans_err_m", "v2v_err_m")
+# Beyond the means: the objects' and people's mean errors, median differences, catastrophes.
+VERSUS_DELTAS = (Delta("people m, mean", "trans_err_H_m", "mean", unit="m"),
+                 Delta("objects m, mean", "trans_err_O_m", "mean", unit="m"), *ROBUST_DELTAS)
 
 
 @dataclass(frozen=True)
@@ -35,6 +39,8 @@ class VersusRow:
     comparisons: dict[str, Comparison]
     responses: tuple[Response, ...]
     skipped: tuple[str, ...]
+    robust: dict[str, Summary] = field(default_factory=dict)  # Delta title -> ours − baseline
+    scenes: str = ""  # empty when both ran the same scenes (deltas.scenes_note)
 
 
 def versus_rows(sweep: SweepTable, basis: str, seed: int) -> tuple[list[VersusRow], list[str]]:
@@ -57,8 +63,10 @@ def versus_rows(sweep: SweepTable, basis: str, seed: int) -> tuple[list[VersusRo
             name = str(job.method)
             judged = judge_pair(sweep, ours[0], job, OURS, name, f"versus:tau={tau}", basis, rng)
             deltas = {m: summarise(-delta_values(sweep, ours[0], job, m)) for m in DELTA_METRICS}
+            robust = {d.title: paired_delta(sweep, job, ours[0], d) for d in VERSUS_DELTAS}
             rows.append(VersusRow(tau, job_seed, name, ours[0].name, job.name, deltas,
-                                  judged.comparisons, judged.responses, judged.skipped))
+                                  judged.comparisons, judged.responses, judged.skipped, robust,
+                                  scenes_note(sweep, job, ours[0])))
     return rows, notes
 
 
@@ -66,22 +74,30 @@ def versus_table(rows: list[VersusRow], basis: str, seed: int) -> str:
     if not rows:
         return f"No baseline job with an `{OURS}` job of the same τ and seed.\n"
     heads = [f"Δ {m} ({UNITS[m]})" for m in DELTA_METRICS]
+    more = [f"Δ {d.title} ({d.unit})" for d in VERSUS_DELTAS] + ["scenes"]
     lines = ["| baseline | τ | " + " | ".join(heads) + f" | judge | AUTOMATIC proxy score "
-             f"{OURS} (%) | Wilson 95 % | n (W/T/L) | sign p |",
-             "|---|---:|" + "---:|" * len(heads) + "---|---:|---|---:|---:|"]
+             f"{OURS} (%) | Wilson 95 % | n (W/T/L) | sign p | " + " | ".join(more) + " |",
+             "|---|---:|" + "---:|" * len(heads) + "---|---:|---|---:|---:|"
+             + "---:|" * len(VERSUS_DELTAS) + "---|"]
     for r in rows:
         tau = NOT_AVAILABLE if r.tau is None else f"{r.tau:g}"
         deltas = " | ".join(delta_cell(r.deltas[m]) for m in DELTA_METRICS)
+        robust = " | ".join(delta_cell(r.robust[d.title]) for d in VERSUS_DELTAS)
         for k, judge in enumerate(sorted(r.comparisons) or [None]):
             first = f"| {r.baseline} | {tau} | {deltas} |" if k == 0 else \
                 "| | |" + " |" * len(heads)
+            last = f" {robust} | {r.scenes or 'same'} |" if k == 0 else " |" * len(more)
             c = r.comparisons.get(judge) if judge else None
             lines.append(f"{first} {f'proxy:{judge}' if judge else NOT_AVAILABLE} | "
-                         f"{judged_cells(c)} |")
+                         f"{judged_cells(c)} |{last}")
     skipped = sum(len(r.skipped) for r in rows)
     lines += ["", f"Δ = {OURS} − baseline, paired over the scenes where both have a value: mean "
               "[percentile bootstrap 95 % interval] (n). Negative Δ of an error = ours is "
-              "better; positive Δ PCDR = ours is better.", "",
+              "better; positive Δ PCDR = ours is better. *median*: the median over scenes of "
+              "the per-scene difference (not the difference of the medians), bootstrap "
+              "interval over scenes; *catastrophes*: the difference of the pooled rates "
+              "(Table 1b), in percentage points. *scenes*: `same` when both ran the same "
+              "scenes, else `k common of ours' / the baseline's`.", "",
               judge_note(OURS, seed, basis, skipped)]
     return "\n".join(lines) + "\n"
 
