@@ -2,13 +2,16 @@
 
     recon-aggregate multirun/sweep                 # writes multirun/sweep/sweep.csv
     recon-aggregate multirun/sweep -o sweep.parquet
+    recon-aggregate multirun/sweep --summary summary.csv   # also: per row, mean and median
 
 A sweep folder holds one job folder per job (``status.json``, ``.hydra/config.yaml``,
 ``metrics.csv``; see :mod:`recon.harness`); a single job folder is a sweep of one. The table
 has one row per job x scene x metric with columns ``job, method, ablation, tau, seed, scene,
 metric, value, status``; a metric that is not available has an empty value (NaN), never 0.
 Failed jobs are listed apart with their error; a missing or corrupt file is reported with its
-path and never stops the other jobs from loading.
+path and never stops the other jobs from loading. ``--summary`` writes one line per row x
+metric (n scenes, mean, median), jobs with the same resolved method, data and code merged
+into one row (:mod:`eval.rows`).
 """
 
 from __future__ import annotations
@@ -392,6 +395,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("sweep", help="sweep folder (multirun/<name>) or one job folder")
     parser.add_argument("-o", "--output", help=f"output table, .csv or .parquet (default "
                                                f"SWEEP/{DEFAULT_OUTPUT})")
+    parser.add_argument("--summary", metavar="FILE",
+                        help="also write per row (duplicate jobs merged) x metric the number "
+                             "of scenes, mean and median, .csv or .parquet")
     return parser
 
 
@@ -400,6 +406,10 @@ def main(argv: list[str] | None = None) -> int:
     try:
         sweep = load_sweep(args.sweep)
         out = sweep.save(args.output or Path(args.sweep) / DEFAULT_OUTPUT)
+        if args.summary:
+            from eval.rows import row_summary
+
+            save_table(row_summary(sweep), args.summary)
     except ReconError as err:
         print(f"recon-aggregate: error: {err}", file=sys.stderr)
         return 2

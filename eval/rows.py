@@ -105,3 +105,28 @@ def merge_line(sweep: SweepTable, label: str, row_job: str) -> str | None:
     scenes = len(next(j for j in sweep.jobs if j.name == row_job).scene_names)
     return (f"`{label}`: one row for {len(names)} jobs with the same resolved method, data "
             f"and code (" + ", ".join(f"`{n}`" for n in names) + f"); {scenes} scenes in all")
+
+
+SUMMARY_COLUMNS = ("row", "jobs", "method", "ablation", "tau", "seed", "scenes", "metric", "n",
+                   "mean", "median")
+
+
+def row_summary(sweep: SweepTable) -> pd.DataFrame:
+    """One line per row (duplicate jobs merged) x metric: the number of scenes with a value,
+    their mean and their median; ``jobs`` names the merged jobs, ``scenes`` how many the row
+    ran. A metric with no value has n = 0 and empty mean and median."""
+    rows = merge_duplicates(sweep)
+    out = []
+    for job in rows.jobs:
+        if not job.usable:
+            continue
+        part = rows.table[rows.table["job"] == job.name]
+        ran = len(job.scene_names | set(map(str, part["scene"])))
+        names = ";".join(rows.merged.get(job.name, (job.name,)))
+        for metric, values in part.groupby("metric", sort=False)["value"]:
+            data = values.to_numpy(dtype=float)
+            data = data[np.isfinite(data)]
+            out.append((job.name, names, job.method, job.ablation, job.tau, job.seed, ran,
+                        metric, len(data), float(data.mean()) if len(data) else math.nan,
+                        float(np.median(data)) if len(data) else math.nan))
+    return pd.DataFrame(out, columns=list(SUMMARY_COLUMNS))
