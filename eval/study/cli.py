@@ -16,7 +16,8 @@ better. Typical use:
   recon-study build --a RUN_A --b RUN_B --out STUDY
   recon-study serve STUDY            (raters open http://127.0.0.1:8000/)
   recon-study export STUDY -o responses.csv
-  recon-study tally STUDY"""
+  recon-study tally STUDY
+  recon-study screenshot STUDY -o study.png   (the first trial page, headless Chromium)"""
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -62,6 +63,11 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--quiet", action="store_true", help="do not log each request")
     s.set_defaults(handler=_serve)
 
+    g = sub.add_parser("screenshot", help="a PNG of the first trial page as a rater sees it")
+    g.add_argument("study", type=Path)
+    g.add_argument("-o", "--out", type=Path, required=True, help="the PNG to write")
+    g.set_defaults(handler=_screenshot)
+
     e = sub.add_parser("export", help="write the responses CSV (methods joined from the key)")
     e.add_argument("study", type=Path)
     e.add_argument("-o", "--output", help="output file, '-' for stdout "
@@ -93,6 +99,13 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", type=Path, required=True)
     p.set_defaults(handler=_proxy)
     return parser
+
+
+def _screenshot(args: argparse.Namespace) -> int:
+    from eval.study.screenshot import screenshot
+
+    print(f"wrote {screenshot(args.study, args.out)}")
+    return 0
 
 
 def _port(text: str) -> int:
