@@ -55,6 +55,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--humans-format", help="romp|bev|hmr2|frankmocap|eft|multihmr-anny|"
                    "multihmr-smplx|recon")
     p.add_argument("--smpl-model", type=Path, help="your SMPL / SMPL-X model file")
+    p.add_argument("--person-init", choices=("blazepose", "silhouette"), default="blazepose",
+                   help="without --humans: anny fitted to BlazePose landmarks (default; the "
+                   "silhouette fit where they are implausible) or to the mask alone")
     p.add_argument("--focal", type=float, help="focal length in pixels (overrides EXIF)")
     p.add_argument("--min-score", type=float, default=DEFAULT_MIN_SCORE,
                    help=f"detections scoring lower are ignored (default {DEFAULT_MIN_SCORE})")
@@ -159,13 +162,26 @@ def _coco_entries(found: list[RawDetection], image_id: str) -> list[dict[str, An
 
 
 def _people(args, photo: Photo, found: list[RawDetection], min_score: float):
-    from recon.inputs.prepare_people import read_people_file, silhouette_people
+    """The people, their body model and what was done. With ``--person-init blazepose`` the
+    masks GrabCut made from person boxes are replaced in ``found`` by BlazePose's where it
+    initialised the person."""
+    from recon.inputs.prepare_people import blazepose_people, read_people_file, silhouette_people
 
     if args.humans is not None:
         return read_people_file(args.humans, args.humans_format, photo.camera, args.smpl_model)
-    persons = [(d.mask, d.bbox, d.score) for d in found
-               if d.category == "person" and d.score >= min_score]
-    return silhouette_people(persons, photo.camera)
+    used = [k for k, d in enumerate(found) if d.category == "person" and d.score >= min_score]
+    persons = [(found[k].mask, found[k].bbox, found[k].score) for k in used]
+    if args.person_init == "silhouette":
+        return silhouette_people(persons, photo.camera)
+    grabcut = " (mask: grabcut)"
+    humans, body, record, masks = blazepose_people(
+        photo.image, persons, [found[k].source.endswith(grabcut) for k in used], photo.camera)
+    for k, mask in zip(used, masks, strict=True):
+        if mask is not None:
+            d = found[k]
+            found[k] = RawDetection(d.name, d.score, d.bbox, mask,
+                                    d.source.removesuffix(grabcut) + " (mask: blazepose)")
+    return humans, body, record
 
 
 def _write(tmp: Path, photo: Photo, found, humans, body: str, record: dict) -> None:

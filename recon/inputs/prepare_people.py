@@ -1,10 +1,12 @@
-"""The people of a prepared scene: a regressor's file (``--humans``) or, without one, the
-silhouette initialiser on the person detections."""
+"""The people of a prepared scene: a regressor's file (``--humans``) or, without one, an
+initialiser on the person detections: BlazePose (``--person-init blazepose``, the default;
+each implausible result falls back to the silhouette) or the silhouette fit alone."""
 
 from __future__ import annotations
 
 import json
 import logging
+from collections import Counter
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -101,3 +103,74 @@ def silhouette_people(people: list[tuple[np.ndarray, tuple, float]], camera: Cam
                   for h in humans]
     return humans, "anny", {"source": "silhouette", "quality": "weakest", "note": WEAKEST_NOTE,
                             "body_model": "anny", "count": len(humans), "people": per_person}
+
+
+def blazepose_people(image: np.ndarray, people: list[tuple[np.ndarray, tuple, float]],
+                     from_box: list[bool], camera: Camera
+                     ) -> tuple[list[HumanInit], str, dict[str, Any], list[np.ndarray | None]]:
+    """anny fitted to BlazePose's landmarks of each (mask, box, score) person detection
+    (``recon.inputs.blazepose_init``), the silhouette fit where they are implausible. Where
+    a person's mask was made from the box (``from_box``: GrabCut) and BlazePose initialised
+    them, its person mask inside the box replaces GrabCut's (a pixel two such people claim
+    goes to the smaller box); returns those masks, None for the others."""
+    from recon.inputs.blazepose import MEDIAPIPE_VERSION, BlazePose
+    from recon.inputs.blazepose_init import BlazePoseSettings, fit_people, person_mask
+    from recon.inputs.silhouette_init import WEAKEST_NOTE, fit_silhouette
+
+    if not people:
+        return [], "anny", {"source": "blazepose", "body_model": "anny", "count": 0,
+                            "counts": {"blazepose": 0, "silhouette": 0}, "people": []}, []
+    from recon.bodies import load_body_model
+
+    model = load_body_model("anny", device="cpu")
+    boxes = [tuple(float(v) for v in box) for _, box, _ in people]
+    with BlazePose() as pose:
+        marks = pose.detect(image, boxes)
+    ids = [f"h{k}" for k in range(len(people))]
+    fits = fit_people(model, marks, boxes, camera, ids, [s for _, _, s in people],
+                      BlazePoseSettings())
+    masks: list[np.ndarray | None] = [None] * len(people)
+    boxed = [k for k in range(len(people)) if from_box[k]]
+    refine = {k for k in boxed if fits[k].human is not None and marks[k].mask is not None
+              and person_mask(marks[k], boxes[k]).any()}
+    if refine:
+        from recon.perception.box_prompted import resolve_overlaps
+
+        mine = [person_mask(marks[k], boxes[k]) if k in refine else people[k][0]
+                for k in boxed]
+        resolved = resolve_overlaps(mine, [boxes[k] for k in boxed])
+        for k, mask in zip(boxed, resolved, strict=True):
+            if k in refine:
+                masks[k] = mask
+    humans, per_person = [], []
+    for k, (fit, (mask, box, score)) in enumerate(zip(fits, people, strict=True)):
+        if fit.human is not None:
+            humans.append(fit.human)
+            per_person.append({"id": ids[k], "source": "blazepose",
+                               **{key: fit.human.extra[key] for key in (
+                                   "fit_rmse_m", "fit_rmse_px", "visible_landmarks",
+                                   "standing_height_m")},
+                               "mask": "blazepose" if masks[k] is not None else "detection"})
+            continue
+        log.warning("people: %s %s: BlazePose unusable (%s); silhouette fit instead", ids[k],
+                    [round(v) for v in box], fit.reason)
+        sil = fit_silhouette(model, mask, mask_bbox(mask), camera, ids[k], score)
+        humans.append(replace(sil, bbox=box))
+        per_person.append({"id": ids[k], "source": "silhouette", "fallback": fit.reason,
+                           **{key: sil.extra[key] for key in ("preset", "silhouette_iou")}})
+    counts = Counter(p["source"] for p in per_person)
+    log.info("people: %d of %d initialised by BlazePose landmarks, %d by silhouette fitting; "
+             "%d masks from BlazePose", counts["blazepose"], len(people),
+             counts["silhouette"], len(refine))
+    record: dict[str, Any] = {
+        "source": "blazepose" if counts["blazepose"] else "silhouette",
+        "model": f"BlazePose GHUM full (mediapipe {MEDIAPIPE_VERSION})",
+        "body_model": "anny", "count": len(humans),
+        "counts": {"blazepose": counts["blazepose"], "silhouette": counts["silhouette"]},
+        "masks_from_blazepose": len(refine), "people": per_person}
+    if counts["silhouette"]:
+        log.warning("people: %d initialised by silhouette fitting (%s)", counts["silhouette"],
+                    WEAKEST_NOTE)
+        record.update(quality="weakest" if not counts["blazepose"] else "mixed",
+                      note=WEAKEST_NOTE)
+    return humans, "anny", record, masks

@@ -185,3 +185,34 @@ def fit_silhouette(model, mask: np.ndarray, box: tuple[float, float, float, floa
                             "silhouette_iou": round(sil.iou(best.preset, best.params), 4),
                             "yaw_deg": round(math.degrees(yaw), 1),
                             "roll_deg": round(math.degrees(roll), 1), "note": WEAKEST_NOTE})
+
+
+def human_params(model, human: HumanInit, camera: Camera):
+    """The ``BodyParams`` of ``human`` in ``camera``'s frame (translation (tx, ty, f / sigma))."""
+    from recon.bodies import BodyParams
+
+    phen = [[human.phenotype.get(n, 0.5) for n in model.phenotype_names]]
+    pose = model.pose_from_dict({b: torch.tensor(v) for b, v in human.pose.items()})
+    return BodyParams(pose=pose, phenotype=torch.tensor(phen, dtype=model.dtype),
+                      rotation=torch.tensor([human.rotation], dtype=model.dtype),
+                      translation=torch.tensor([human.camera.translation(camera.f)],
+                                               dtype=model.dtype))
+
+
+def draw_human(model, human: HumanInit, camera: Camera) -> np.ndarray:
+    """(H, W) bool: the full mesh of ``human`` drawn under ``camera`` (pinhole), the union of
+    its faces in front of the camera."""
+    import cv2
+
+    with torch.no_grad():
+        verts = model(human_params(model, human, camera), proxy=False).vertices[0]
+    verts = verts.double().cpu().numpy()
+    faces = model.faces.cpu().numpy()
+    z = verts[:, 2]
+    uv = camera.f * verts[:, :2] / np.maximum(z, 1e-6)[:, None] + (camera.cx, camera.cy)
+    keep = (z[faces] > 1e-3).all(axis=1)
+    tris = np.round(uv[faces[keep]] * 8.0).astype(np.int32)  # 3 bits of sub-pixel shift
+    drawn = np.zeros((camera.height, camera.width), np.uint8)
+    for tri in tris:
+        cv2.fillConvexPoly(drawn, tri, 1, lineType=cv2.LINE_8, shift=3)
+    return drawn.astype(bool)

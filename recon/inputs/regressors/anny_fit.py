@@ -53,7 +53,8 @@ class AnnyFit:
 
     pose: (N, J, 3) axis-angle in ``model.bone_names`` order (zero outside FIT_BONES);
     phenotype: (N, P); rotation: (N, 3) axis-angle; translation: (N, 3) camera frame;
-    rmse_3d: (N,) metres over the valid keypoints; rmse_2d: (N,) pixels, or None.
+    rmse_3d: (N,) metres, RMS over the keypoints weighted by ``valid``; rmse_2d: (N,)
+    pixels, or None.
     """
 
     pose: torch.Tensor
@@ -66,9 +67,10 @@ class AnnyFit:
 
 def _kabsch(source: torch.Tensor, target: torch.Tensor, weight: torch.Tensor
             ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-    """Weighted rigid fits target ~ R source + t for (..., K, 3) point sets, weight (K,);
-    returns R (..., 3, 3), t (..., 3) and the weighted RMS residual (...)."""
-    w = (weight / weight.sum())[:, None]  # (K, 1)
+    """Weighted rigid fits target ~ R source + t for (..., K, 3) point sets, weight (K,) or
+    broadcastable to (..., K); returns R (..., 3, 3), t (..., 3) and the weighted RMS
+    residual (...)."""
+    w = (weight / weight.sum(-1, keepdim=True))[..., None]  # (..., K, 1)
     cs, ct = (source * w).sum(-2), (target * w).sum(-2)  # (..., 3)
     a, b = source - cs[..., None, :], target - ct[..., None, :]
     u, _, vh = torch.linalg.svd((b * w).transpose(-1, -2) @ a)  # (..., 3, 3)
@@ -77,7 +79,7 @@ def _kabsch(source: torch.Tensor, target: torch.Tensor, weight: torch.Tensor
     rot = u @ fix @ vh
     t = ct - (rot @ cs[..., None])[..., 0]
     residual = ((source @ rot.transpose(-1, -2) + t[..., None, :] - target) ** 2).sum(-1)
-    return rot, t, ((residual * w[:, 0]).sum(-1)).sqrt()
+    return rot, t, ((residual * w[..., 0]).sum(-1)).sqrt()
 
 
 @functools.cache
@@ -112,7 +114,8 @@ def _fast_points(model):
 
 
 def _starts(model, points, targets: torch.Tensor, weight: torch.Tensor):
-    """Per person the best preset (N, J, 3) with its rotation (N, 3, 3) and translation."""
+    """Per person the best preset (N, J, 3) with its rotation (N, 3, 3) and translation
+    (``weight`` (N, K) per person)."""
     names = list(POSE_PRESETS)
     poses = torch.cat([model.pose_from_dict(pose_preset(n)) for n in names])  # (P, J, 3)
     with torch.no_grad():
@@ -120,7 +123,7 @@ def _starts(model, points, targets: torch.Tensor, weight: torch.Tensor):
                           dtype=poses.dtype)
         keys = points(poses, phen)  # (P, 26, 3)
         rot, t, err = _kabsch(keys[None].expand(len(targets), -1, -1, -1),
-                              targets[:, None].expand(-1, len(names), -1, -1), weight)
+                              targets[:, None].expand(-1, len(names), -1, -1), weight[:, None])
     best = err.argmin(dim=1)  # (N,)
     rows = torch.arange(len(targets), device=targets.device)
     return poses[best], rot[rows, best], t[rows, best]
@@ -130,14 +133,14 @@ def fit_anny(model, targets: torch.Tensor, valid: torch.Tensor, camera: Camera,
              targets_2d: torch.Tensor | None = None, settings: FitSettings = FitSettings(),
              start: BodyParams | None = None) -> AnnyFit:
     """Fit N anny bodies to ``targets`` (N, 26, 3) camera-frame points (``valid`` (26,)
-    bool says which count; ``targets_2d`` (N, 26, 2) optional pixels under
-    ``camera``). ``start`` (pose, phenotype, rotation, translation of N people) replaces the
-    preset search."""
+    bool says which count, or (N, 26) weights in [0, 1] per person, e.g. a detector's
+    visibility; ``targets_2d`` (N, 26, 2) optional pixels under ``camera``). ``start``
+    (pose, phenotype, rotation, translation of N people) replaces the preset search."""
     device, dtype = model.device, model.dtype
     targets = targets.to(device, dtype)
-    weight = valid.to(device, dtype)
-    points = _fast_points(model)
     n = len(targets)
+    weight = valid.to(device, dtype).expand(n, -1)  # (N, 26)
+    points = _fast_points(model)
     if start is None:
         pose0, rot0, trans0 = _starts(model, points, targets, weight)
         phen0 = torch.full((n, len(model.phenotype_names)), 0.5, device=device, dtype=dtype)
@@ -153,7 +156,7 @@ def fit_anny(model, targets: torch.Tensor, valid: torch.Tensor, camera: Camera,
     trans = trans0.to(device, dtype).clone().requires_grad_(True)
     if targets_2d is not None:
         targets_2d = targets_2d.to(device, dtype)
-    count = weight.sum()
+    count = weight.sum(-1, keepdim=True)  # (N, 1): each person's mean counts once
 
     def evaluate() -> tuple[torch.Tensor, torch.Tensor | None, torch.Tensor]:
         pose = fixed.index_copy(1, index, bones)
@@ -169,10 +172,10 @@ def fit_anny(model, targets: torch.Tensor, valid: torch.Tensor, camera: Camera,
 
     def objective() -> torch.Tensor:
         err3, err2, keys = evaluate()
-        loss = (err3 * weight).sum() / count
+        loss = (err3 * weight / count).sum()
         if err2 is not None:
             scale = (keys[..., 2].detach() / camera.f) ** 2  # px^2 -> m^2 at the depth
-            loss = loss + settings.weight_2d * (err2 * scale * weight).sum() / count
+            loss = loss + settings.weight_2d * (err2 * scale * weight / count).sum()
         loss = loss + settings.pose_prior * (bones**2).sum() / n
         return loss + settings.phenotype_prior * ((phen - 0.5) ** 2).sum() / n
 
@@ -203,8 +206,8 @@ def fit_anny(model, targets: torch.Tensor, valid: torch.Tensor, camera: Camera,
             phen.clamp_(0.0, 1.0)
     with torch.no_grad():
         err3, err2, _ = evaluate()
-        rmse3 = ((err3 * weight).sum(1) / count).sqrt()
-        rmse2 = None if err2 is None else ((err2 * weight).sum(1) / count).sqrt()
+        rmse3 = ((err3 * weight).sum(1) / count[:, 0]).sqrt()
+        rmse2 = None if err2 is None else ((err2 * weight).sum(1) / count[:, 0]).sqrt()
         return AnnyFit(fixed.index_copy(1, index, bones), phen.clone(), rotvec.clone(),
                        trans.clone(), rmse3, rmse2)
 
