@@ -13,13 +13,18 @@ model sees no person in the square. Landmark order: :data:`LANDMARK_NAMES`.
 
 from __future__ import annotations
 
+import contextlib
+import logging
 import os
+import sys
+import tempfile
 from dataclasses import dataclass
 
 import numpy as np
 
 from recon.errors import ReconError
 
+log = logging.getLogger(__name__)
 LANDMARK_NAMES: tuple[str, ...] = (
     "nose", "left_eye_inner", "left_eye", "left_eye_outer", "right_eye_inner", "right_eye",
     "right_eye_outer", "left_ear", "right_ear", "mouth_left", "mouth_right", "left_shoulder",
@@ -65,6 +70,24 @@ class PoseLandmarks:
     mask: np.ndarray | None
 
 
+@contextlib.contextmanager
+def _native_log_to_debug():
+    """MediaPipe's C++ side writes its start-up notes (TFLite delegate, absl) straight to file
+    descriptor 2; they go to this module's debug log instead of the command's stderr."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile() as sink:
+        os.dup2(sink.fileno(), 2)
+        try:
+            yield
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            sink.seek(0)
+            for line in sink.read().decode(errors="replace").splitlines():
+                log.debug("mediapipe: %s", line)
+
+
 def _mediapipe():
     try:
         import mediapipe
@@ -100,12 +123,14 @@ class BlazePose:
         resource_util.set_resource_dir(os.path.dirname(os.path.dirname(mp.__file__)))
         config = text_format.Parse(_GRAPH, calculator_pb2.CalculatorGraphConfig())
         self._mp, self._packets = mp, packet_creator
-        self._graph = mp.CalculatorGraph(graph_config=config)
         self._out: dict[str, dict[int, object]] = {}
-        for stream in ("landmarks", "world_landmarks", "mask"):
-            self._graph.observe_output_stream(stream, self._keep)
-        self._graph.start_run({"model_complexity": packet_creator.create_int(1),
-                               "enable_segmentation": packet_creator.create_bool(segmentation)})
+        with _native_log_to_debug():
+            self._graph = mp.CalculatorGraph(graph_config=config)
+            for stream in ("landmarks", "world_landmarks", "mask"):
+                self._graph.observe_output_stream(stream, self._keep)
+            self._graph.start_run({"model_complexity": packet_creator.create_int(1),
+                                   "enable_segmentation":
+                                       packet_creator.create_bool(segmentation)})
         self._time = 0
         self.roi_scale = roi_scale
 
@@ -127,12 +152,19 @@ class BlazePose:
                ) -> list[PoseLandmarks | None]:
         """Per box (x0, y0, x1, y1 pixels of ``image``, (H, W, 3) uint8 RGB) the person's
         landmarks, or None where the model finds no person in its square."""
-        from mediapipe.framework.formats import rect_pb2
-
         if self._graph is None:
             raise ReconError("BlazePose: the graph is closed")
         h, w = image.shape[:2]
         frame = np.ascontiguousarray(image, dtype=np.uint8)
+        with _native_log_to_debug():
+            stamps = self._feed(frame, boxes, w, h)
+            self._graph.wait_until_idle()
+        return [self._collect(t, w, h) for t in stamps]
+
+    def _feed(self, frame: np.ndarray, boxes: list, w: int, h: int) -> list[int]:
+        """Queue the photo with each box's square; their timestamps."""
+        from mediapipe.framework.formats import rect_pb2
+
         stamps = []
         for box in boxes:
             cx, cy, side = roi_square(box, self.roi_scale)
@@ -145,8 +177,7 @@ class BlazePose:
             self._graph.add_packet_to_input_stream("roi",
                                                    self._packets.create_proto(rect).at(t))
             stamps.append(t)
-        self._graph.wait_until_idle()
-        return [self._collect(t, w, h) for t in stamps]
+        return stamps
 
     def _collect(self, t: int, w: int, h: int) -> PoseLandmarks | None:
         from mediapipe.python import packet_getter
