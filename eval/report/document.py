@@ -12,7 +12,7 @@ from urllib.parse import quote
 from eval.aggregate import Job, SweepTable, load_sweep
 from eval.forced_choice import write_responses
 from eval.metrics import METRIC_DESCRIPTIONS
-from eval.report import ablation, plots, robust, tables, versus
+from eval.report import ablation, photos, plots, robust, tables, versus
 from eval.report.pictures import render_gallery, worst_scenes
 from eval.report.stats import number
 from eval.rows import merge_duplicates
@@ -246,12 +246,16 @@ def write_report(sweep_path: str | Path, output: str | Path | None = None,
     job = representative_job(sweep)
     rows = merge_duplicates(sweep)  # the tables' rows: duplicate jobs merged
     generated = datetime.now().astimezone().isoformat(timespec="seconds")
+    photo = photos.is_photo_sweep(rows)
+    by_kind = ("## Table 1 by object category\n\n" + photos.category_blocks(rows) if photo
+               else "## Table 1 by scene kind\n\n" + tables.kind_blocks(rows))
     parts = [header(sweep, generated, options.command),
-             "## Table 1: metrics per method (paired)\n\n" + tables.table1(rows),
+             "## Table 1: metrics per method (paired)\n\n" + tables.table1(rows)
+             + (("\n" + photos.missing_rows(rows)) if photo else ""),
              "## Table 1b: medians, catastrophes and relative depth errors (paired)\n\n"
              + robust.robust_section(rows),
              "## Objects by category\n\n" + robust.category_section(rows),
-             "## Table 1 by scene kind\n\n" + tables.kind_blocks(rows),
+             by_kind,
              _versus_section(rows, folder, options, files),
              _ablation_section(rows, folder, options, files),
              _tau_section(rows, folder, files),
