@@ -1,4 +1,5 @@
-"""The exemplar library: valid closed meshes at real sizes, in the documented frame."""
+"""The exemplar library: valid closed meshes at the typical adult size, in the documented
+frame."""
 
 import numpy as np
 import pytest
@@ -104,15 +105,18 @@ def test_unknown_names_list_the_valid_ones(lib):
 
 
 @pytest.mark.parametrize("category", OBJECT_CATEGORIES)
-def test_scale_priors_are_centred_on_the_metric_exemplar(lib, category):
+def test_scale_priors_are_centred_on_the_typical_size(lib, category):
+    """s = 1 is the typical adult size for every exemplar; the spread is the real one
+    (figures and sources: recon.objects.sizes; the checks against the benchmark's draws:
+    tests/test_object_sizes.py)."""
     prior = lib.scale_prior(category)
     assert prior.mean == 1.0
-    assert 0.0 < prior.std < 0.3
+    assert 0.0 < prior.std < 0.2
     lo, hi = lib.size_range(category)
-    sizes = np.array([ex.longest_dimension for ex in lib.exemplars(category)])
-    # Every real size is within three standard deviations of the scale of some exemplar.
-    for real in np.linspace(lo, hi, 41):
-        assert np.min(np.abs(real / sizes - 1.0)) <= 3 * prior.std, (category, real, sizes)
+    typical = lib.size_prior(category).typical
+    assert lo < typical < hi
+    # no wider than the range allows: a uniform spread over it in log size
+    assert prior.std <= np.log(hi / lo) / np.sqrt(12)
 
 
 def test_to_trimesh_is_a_copy(lib):

@@ -1,15 +1,17 @@
-"""Labelled parts sit where they belong on each exemplar (object frame: up is -y, the shown
-side faces -z, a two-wheeler's front is +x)."""
+"""Labelled parts sit where they belong on each exemplar design (object frame: up is -y, the
+shown side faces -z, a two-wheeler's front is +x), at the nominal size it is modelled at; the
+library's exemplars are these designs resized to the typical adult size
+(tests/test_object_sizes.py checks what must survive the resizing)."""
 
 import numpy as np
 import pytest
 
-from recon.objects import load_library
+from recon.objects import ObjectLibrary, load_library
 
 
 @pytest.fixture(scope="module")
 def lib():
-    return load_library()
+    return ObjectLibrary(load_library().built)
 
 
 def _points(ex, part):

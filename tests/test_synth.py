@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+from synth_support import assert_close, scene_summary
 
 from recon.data.generate import generate_suite
 from recon.data.regressor import simulate_regressor
@@ -61,50 +62,9 @@ def test_every_scene_validates_and_covers_its_kind(suite):
 
 
 # synth-v1's first two scenes (seed 1), summarised when its generator was last changed:
-# synth-v1 stays reproducible by name. Bytes are identical run to run on one machine (above),
-# not across CPUs (a float rounding in posing or rasterising flips a pixel or the last digit
-# of a vertex), so the reference holds what the scenes say — camera, every instance's mesh
-# size and bounds, mask areas, the image's mean colour, the regressor file — and the test
-# allows float noise only.
+# synth-v1 stays reproducible by name (what a summary holds and the tolerances:
+# tests/synth_support.py).
 V1_REFERENCE = Path(__file__).parent / "data" / "synth_v1_reference.json"
-
-
-def v1_summary(folder: Path) -> dict:
-    from PIL import Image
-
-    gt = read_scene(folder / "gt")
-    image = np.asarray(Image.open(folder / "image.png"), dtype=float).reshape(-1, 3)
-    out = {"camera": np.asarray(gt.camera.K, float).ravel().tolist(),
-           "image_mean": image.mean(0).tolist(), "instances": {},
-           "humans_json": json.loads((folder / "init" / "humans.json").read_text())}
-    for inst in gt.instances:
-        v = np.asarray(inst.vertices, float)
-        out["instances"][inst.id] = {
-            "category": inst.category, "n_vertices": len(v), "n_faces": len(inst.faces),
-            "vertex_stats": [*v.mean(0), *v.min(0), *v.max(0)],
-            "mask_pixels": int(np.asarray(inst.mask).sum())}
-    return out
-
-
-def _assert_close(got, want, path: str = "") -> None:
-    """Equal structure and strings; numbers within 1e-4 (metres, radians, pixels), mask
-    areas within 0.2 %, the image's mean colour within 0.05 levels."""
-    if isinstance(want, dict):
-        assert isinstance(got, dict) and set(got) == set(want), path
-        for key in want:
-            _assert_close(got[key], want[key], f"{path}/{key}")
-    elif isinstance(want, list):
-        assert isinstance(got, list) and len(got) == len(want), path
-        for k, (g, w) in enumerate(zip(got, want, strict=True)):
-            _assert_close(g, w, f"{path}[{k}]")
-    elif isinstance(want, bool) or isinstance(want, str) or want is None:
-        assert got == want, (path, got, want)
-    elif path.endswith("mask_pixels"):
-        assert abs(got - want) <= max(3, 0.002 * want), (path, got, want)
-    elif "image_mean" in path:
-        assert abs(got - want) <= 0.05, (path, got, want)
-    else:
-        assert got == pytest.approx(want, abs=1e-4), (path, got, want)
 
 
 def test_synth_v1_is_unchanged(tmp_path, model):
@@ -113,7 +73,7 @@ def test_synth_v1_is_unchanged(tmp_path, model):
     reference = json.loads(V1_REFERENCE.read_text())
     assert [f.name for f in folders] == sorted(reference)
     for folder in folders:
-        _assert_close(v1_summary(folder), reference[folder.name], folder.name)
+        assert_close(scene_summary(folder), reference[folder.name], folder.name)
 
 
 def test_visible_masks_equal_the_renderers_visibility(suite):

@@ -1,15 +1,17 @@
-"""synth-v2: determinism, cameras, the visible-box regressor, truncation, distractors, off-grid
-poses, splits, held-out shapes."""
+"""synth-v2: determinism, reproducibility by name, cameras, the visible-box regressor,
+truncation, distractors, off-grid poses, splits, held-out shapes."""
 
 from __future__ import annotations
 
 import filecmp
+import json
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
 import torch
+from synth_support import assert_close, scene_summary
 
 from recon.data.generate import draw_scene, generate_suite, write_benchmark_scene
 from recon.data.synth import KINDS, SYNTH_V2
@@ -39,6 +41,18 @@ def test_same_seed_gives_identical_bytes(tmp_path, body_model, suite):
     assert _files(suite[0]) == _files(again)
     for rel in _files(suite[0]):
         assert filecmp.cmp(suite[0] / rel, again / rel, shallow=False), rel
+
+
+# The suite fixture's four scenes (seed 22, synth-v2's test split's first four), summarised
+# when synth-v3 was added: synth-v2 stays reproducible by name (tests/synth_support.py).
+V2_REFERENCE = Path(__file__).parent / "data" / "synth_v2_reference.json"
+
+
+def test_synth_v2_is_unchanged(suite):
+    reference = json.loads(V2_REFERENCE.read_text())
+    assert [f.name for f in suite] == sorted(reference)
+    for folder in suite:
+        assert_close(scene_summary(folder), reference[folder.name], folder.name)
 
 
 def test_scenes_carry_their_camera_and_people(suite):
@@ -162,6 +176,7 @@ def test_splits_are_distinct_and_named():
     from recon.errors import ReconError
 
     v2 = SUITES["synth-v2"]
+    assert SUITES["synth-v3"].splits == v2.splits and SUITES["synth-v3"].version == "v3"
     assert set(v2.splits) == {"tune", "test", "tune-occluded", "test-occluded"}
     assert len({s.seed for s in v2.splits.values()}) == 4
     assert v2.splits["tune"].count + v2.splits["test"].count == 48

@@ -5,10 +5,11 @@ Folder layout (one scene)::
     <scene>/image.png          the input image (shaded RGB)
     <scene>/gt/                the ground truth in recon-scene/1 (visible masks, meshes)
     <scene>/init/humans.json   the simulated per-person regressor output (recon-humans/1)
-    <scene>/camera.json        the intrinsics, as EXIF would give them (synth-v2 only)
+    <scene>/camera.json        the intrinsics, as EXIF would give them (synth-v2 and later)
 
-Distractors (synth-v2: objects of categories outside the eight) are in the image but not in
-the ground truth's instances; ``gt/scene.json`` lists them under ``meta["distractors"]``.
+Distractors (synth-v2 and later: objects of categories outside the eight) are in the image
+but not in the ground truth's instances; ``gt/scene.json`` lists them under
+``meta["distractors"]``.
 """
 
 from __future__ import annotations
@@ -145,7 +146,7 @@ def _object_pose(actor) -> dict:
 
 def write_benchmark_scene(rendered: RenderedScene, folder: Path, model, seed: int,
                           settings: SynthSettings = SYNTH_V1) -> Path:
-    """Write image.png, gt/, init/humans.json (and camera.json in synth-v2) for one rendered
+    """Write image.png, gt/, init/humans.json (and camera.json from synth-v2 on) for one rendered
     scene."""
     composed = rendered.composed
     cam = composed.camera
@@ -173,7 +174,7 @@ def write_benchmark_scene(rendered: RenderedScene, folder: Path, model, seed: in
     meta = {"kind": composed.kind, "seed": seed, "templates": composed.templates,
             "generator": "recon-synth"}
     if settings.v2:
-        meta.update(suite_version="synth-v2", distractors=distractors)
+        meta.update(suite_version=f"synth-{settings.version}", distractors=distractors)
     gt = Scene(cam, instances, image=rendered.image, meta=meta)
     if folder.exists():
         shutil.rmtree(folder)

@@ -1,16 +1,21 @@
 """Ground-truth objects of the benchmark: a procedural shape per draw, at a real-world size.
 
-``draw_object(category, rng)`` draws an object's proportions from its category's family
+``draw_object(category, rng, sizes)`` draws an object's proportions from its category's family
 (``recon.data.families_vehicles``, ``recon.data.families_small``), assembles it like a
 library exemplar (same part names, anchors and contacts, watertight and outward-wound) and
-scales it so that its longest bounding-box dimension is a size drawn from the category's
-real-world range: log-normal about a typical size with spread ``SizeRange.sigma`` (1-sigma
-in log size: 0.22, or 0.40 and 0.32 for the narrow ranges of bats and rackets), redrawn until it
-lies within the physical bounds, which narrows the spread to 0.15-0.21 (0.149 for rackets;
-``benchmarks/object_families.py`` prints it). The method
-never sees these sizes; it keeps its library's scale prior.
+scales it so that its longest bounding-box dimension is a size drawn from one of two tables
+(``SIZE_TABLES``), each log-normal about a typical size with spread ``SizeRange.sigma``,
+redrawn until it lies within the bounds:
 
-Sizes (longest dimension, metres) and where the bounds come from:
+- ``"v3"`` (synth-v3): real adult sizes, the distribution the library's size prior is
+  (``recon.objects.sizes``, with its sources; ``benchmarks/object_sizes.py`` prints both
+  tables' spreads and the exemplars' bias against them).
+- ``"v2"`` (synth-v2, kept as it was): ranges from children's and youth sizes to the largest
+  real objects, 1-sigma in log size 0.22 (0.40 and 0.32 for the narrow ranges of bats and
+  rackets), which the bounds narrow to 0.15-0.21 (0.149 for rackets). The method's prior
+  does not match these sizes (typical racket 0.56 m, a junior size).
+
+synth-v2's sizes (longest dimension, metres) and where the bounds come from:
 
 - bat 0.61-1.07, typical 0.81: youth and T-ball bats from 24 in; Official Baseball Rules
   (MLB) rule 3.02(a): at most 42 in long and 2.61 in at the thickest part; adult bats are
@@ -51,6 +56,8 @@ from recon.data import families_vehicles as vehicles
 from recon.errors import input_error
 from recon.objects.assembly import Design, assemble
 from recon.objects.exemplar import Exemplar
+from recon.objects.exemplar import scaled as scaled_exemplar
+from recon.objects.sizes import ADULT_SIZES as REAL
 
 SOURCE = "object families"
 MAX_SIZE_DRAWS = 1000
@@ -67,7 +74,7 @@ class SizeRange:
     sigma: float
 
 
-SIZES: dict[str, SizeRange] = {
+SIZES: dict[str, SizeRange] = {  # synth-v2
     "bat": SizeRange(0.61, 0.81, 1.07, 0.40),
     "tennis_racket": SizeRange(0.43, 0.56, 0.737, 0.32),
     "bicycle": SizeRange(1.00, 1.60, 2.10, 0.22),
@@ -77,6 +84,10 @@ SIZES: dict[str, SizeRange] = {
     "laptop": SizeRange(0.22, 0.32, 0.45, 0.22),
     "bench": SizeRange(0.90, 1.50, 2.50, 0.22),
 }
+
+ADULT_SIZES: dict[str, SizeRange] = {  # synth-v3
+    category: SizeRange(d.low, d.median, d.high, d.sigma) for category, d in REAL.items()}
+SIZE_TABLES: dict[str, dict[str, SizeRange]] = {"v2": SIZES, "v3": ADULT_SIZES}
 
 FAMILIES: dict[str, Callable[[np.random.Generator, float], tuple[dict, Design]]] = {
     "bat": small.draw_bat,
@@ -99,9 +110,10 @@ def sample_size(r: SizeRange, rng: np.random.Generator) -> float:
     raise AssertionError(f"no size within [{r.low}, {r.high}] in {MAX_SIZE_DRAWS} draws")
 
 
-def draw_size(category: str, rng: np.random.Generator) -> float:
-    """A longest dimension in metres for an object of ``category`` (see ``SIZES``)."""
-    return sample_size(SIZES[_check(category)], rng)
+def draw_size(category: str, rng: np.random.Generator, sizes: str = "v2") -> float:
+    """A longest dimension in metres for an object of ``category`` from the size table
+    ``sizes`` (``SIZE_TABLES``: "v2" or "v3")."""
+    return sample_size(_table(sizes)[_check(category)], rng)
 
 
 def parameter_hash(parameters: dict) -> str:
@@ -113,30 +125,29 @@ def parameter_hash(parameters: dict) -> str:
 
 def scaled(exemplar: Exemplar, factor: float, name: str) -> Exemplar:
     """``exemplar`` scaled about its bounding-box centre (the origin) by ``factor``."""
-    def frozen(a):
-        a = np.ascontiguousarray(a)
-        a.setflags(write=False)
-        return a
-
-    return replace(exemplar, name=name,
-                   vertices=frozen((exemplar.vertices * factor).astype(np.float32)),
-                   part_anchors={k: frozen((v * factor).astype(np.float32))
-                                 for k, v in exemplar.part_anchors.items()})
+    return scaled_exemplar(exemplar, factor, name)
 
 
-def draw_object(category: str, rng: np.random.Generator) -> Exemplar:
+def draw_object(category: str, rng: np.random.Generator, sizes: str = "v2") -> Exemplar:
     """A ground-truth object of ``category``: a drawn shape of the category's family at a
-    drawn real-world size, named ``"<category>/v2-<hash of its parameters>"``.
+    size drawn from the table ``sizes``, named ``"<category>/<sizes>-<hash of its parameters>"``
+    (e.g. ``"bicycle/v3-1a2b3c4d"``).
 
     Returns an ``Exemplar`` (object frame of ``recon.objects.exemplar``: origin at the
     bounding-box centre, upright with ``ground_y`` its largest y) with the part names,
     anchors and contacts of the category's library exemplars.
     """
-    size = draw_size(category, rng)
+    size = draw_size(category, rng, sizes)
     parameters, design = FAMILIES[category](rng, size)
-    variant = "v2-" + parameter_hash({**parameters, "size": size})
+    variant = f"{sizes}-" + parameter_hash({**parameters, "size": size})
     built = assemble(replace(design, variant=variant))
     return scaled(built, size / built.longest_dimension, built.name)
+
+
+def _table(sizes: str) -> dict[str, SizeRange]:
+    if sizes not in SIZE_TABLES:
+        raise input_error(SOURCE, "sizes", sizes, "one of " + ", ".join(SIZE_TABLES))
+    return SIZE_TABLES[sizes]
 
 
 def _check(category: str) -> str:

@@ -1,5 +1,8 @@
 """The built-in suites, generated on first use into the cache.
 
+- ``synth-v3``: synth-v2's splits (same names, seeds and counts) drawn with every object's
+  size from its category's real adult range, the distribution the method's size prior is
+  (``recon.objects.sizes``); everything else as synth-v2.
 - ``synth-v2`` (the default): 48 scenes in two splits of different seeds, each 24 scenes
   (six per kind: hh, ho, mixed, occluded). ``tune`` (seed 21) is the only split that weights
   and settings may be tuned on; ``test`` (seed 22) is where every published figure comes from.
@@ -46,10 +49,12 @@ class SuiteSpec:
     flat: bool = False  # one split stored at the suite's root (synth-v1's layout)
 
 
+V2_SPLITS = {"tune": Split(21, 24), "test": Split(22, 24),
+             "tune-occluded": Split(24, 24, "occluded"),
+             "test-occluded": Split(23, 24, "occluded")}
 SUITES = {
-    "synth-v2": SuiteSpec("v2", {"tune": Split(21, 24), "test": Split(22, 24),
-                                 "tune-occluded": Split(24, 24, "occluded"),
-                                 "test-occluded": Split(23, 24, "occluded")}),
+    "synth-v3": SuiteSpec("v3", V2_SPLITS),
+    "synth-v2": SuiteSpec("v2", V2_SPLITS),
     "synth-v1": SuiteSpec("v1", {"all": Split(1, 24)}, flat=True),
 }
 DEFAULT_SUITE = "synth-v2"

@@ -1,16 +1,20 @@
 """The synthetic ground-truth benchmark: scenes of people and objects with exact 3D truth.
 
-Two versions, chosen by :class:`SynthSettings` (``SYNTH_V1``, ``SYNTH_V2``):
+Three versions, chosen by :class:`SynthSettings` (``SYNTH_V1``, ``SYNTH_V2``, ``SYNTH_V3``):
 
 - synth-v1: the method's own library exemplars at their category's mean size, upright yaws or
   on end, one camera (f = 640 px, 640x480), 1-4 people, a regressor whose camera is fitted to
   each person's amodal box.
-- synth-v2 (the default): held-out object shapes from procedural families at sizes drawn from
-  real-world ranges (``recon.data.object_families``), poses off the hypothesis grid
+- synth-v2: held-out object shapes from procedural families at sizes drawn from
+  real-world ranges, children's and youth sizes included (``recon.data.object_families``),
+  poses off the hypothesis grid
   (``recon.data.object_poses``), focal lengths over a 45-75 degree field of view with camera
   height and pitch varied, 1-6 people, people cut by the image border, distractor objects of
   other categories, and a regressor that sees only each person's visible box
   (``recon.data.regressor``).
+- synth-v3: synth-v2 with every object's size drawn from its category's real adult range, the
+  distribution the method's size prior is (``recon.objects.sizes``); everything else as
+  synth-v2.
 
 A scene is drawn from a seed: one or more interaction templates (people side by side or
 facing, a person on a bench, riding or beside a bicycle/motorcycle, on a skateboard,
@@ -24,7 +28,8 @@ kind's occlusion requirement, are drawn again.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from functools import partial
 
 import numpy as np
 
@@ -59,10 +64,15 @@ class SynthSettings:
     min_visible_pixels: int = 250
     occluded_min_hidden: float = 0.4
     max_attempts: int = 40
+    # synth-v2 and later: the table object sizes are drawn from (v2, or v3: real adult sizes;
+    # recon.data.object_families.SIZE_TABLES)
+    object_sizes: str = "v2"
 
     @property
     def v2(self) -> bool:
-        return self.version == "v2"
+        """synth-v2's scene model (held-out shapes, varied cameras, the visible-box regressor,
+        bystanders, distractors): on in synth-v2 and later versions."""
+        return self.version != "v1"
 
 
 SYNTH_V1 = SynthSettings()
@@ -70,7 +80,8 @@ SYNTH_V2 = SynthSettings(version="v2", camera_height=(1.0, 2.2), pitch_deg=(0.0,
                          depth=(3.6, 6.0), fov_deg=(45.0, 75.0), max_group_people=5,
                          bystander=0.35, distractor=0.5, min_inside_person=0.45,
                          max_attempts=60)
-SETTINGS = {"v1": SYNTH_V1, "v2": SYNTH_V2}
+SYNTH_V3 = replace(SYNTH_V2, version="v3", object_sizes="v3")
+SETTINGS = {"v1": SYNTH_V1, "v2": SYNTH_V2, "v3": SYNTH_V3}
 
 
 @dataclass
@@ -202,7 +213,7 @@ def compose_scene(kind: str, rng: np.random.Generator, model, library,
     if settings.v2:
         from recon.data.object_families import draw_object
 
-        ctx.draw_object = draw_object
+        ctx.draw_object = partial(draw_object, sizes=settings.object_sizes)
     depth = rng.uniform(*settings.depth) * (f / max(settings.width, settings.height)
                                             if settings.v2 else 1.0)
     names, groups = _groups(kind, ctx, depth, settings)

@@ -60,7 +60,7 @@ class Context:
         if self.draw_object is not None:
             exemplar = self.draw_object(category, self.rng)
         else:
-            exemplars = self.library.exemplars(category)
+            exemplars = self.library.built_exemplars(category)  # synth-v1: nominal sizes
             exemplar = exemplars[int(self.rng.integers(len(exemplars)))]
         k = self.next_object
         self.next_object += 1

@@ -8,7 +8,7 @@ ground plane, the object touches it at its largest y, ``ground_y``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import trimesh
@@ -16,7 +16,11 @@ import trimesh
 
 @dataclass(frozen=True)
 class ScalePrior:
-    """Gaussian prior on an object's intrinsic scale, a factor on its metric exemplar."""
+    """Gaussian prior on an object's intrinsic scale, a factor on its exemplar.
+
+    ``std`` is the spread of real sizes in log units (the standard deviation of log s); for
+    spreads of 0.2 and less it is also the relative spread of s itself.
+    """
 
     mean: float
     std: float
@@ -70,3 +74,18 @@ class Exemplar:
         return trimesh.Trimesh(
             self.vertices.astype(np.float64), self.faces.copy(), process=False
         )
+
+
+def scaled(exemplar: Exemplar, factor: float | np.ndarray,
+           name: str | None = None) -> Exemplar:
+    """``exemplar`` scaled about its bounding-box centre (the origin) by ``factor`` (a number,
+    or (3,) factors along x, y, z), renamed ``name`` when given."""
+    def frozen(a):
+        a = np.ascontiguousarray(a)
+        a.setflags(write=False)
+        return a
+
+    return replace(exemplar, name=exemplar.name if name is None else name,
+                   vertices=frozen((exemplar.vertices * factor).astype(np.float32)),
+                   part_anchors={k: frozen((v * factor).astype(np.float32))
+                                 for k, v in exemplar.part_anchors.items()})
