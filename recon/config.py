@@ -5,13 +5,13 @@ checks types and unknown keys when it composes; :func:`validate` then checks the
 (known method and ablation names, thresholds in range) and raises :class:`ReconError`
 naming the key, the value and what was expected.
 
-:func:`ablated_weights` and :func:`object_fit_options` are how the stages apply an ablation:
-the ablation is a set of flags multiplied into the method's weights.
+An ablation is a plain delta on the method config (``conf/ablation``); the stages read the
+result through ``recon.stage_settings``.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -26,16 +26,15 @@ from recon.config_method import (  # noqa: F401 - the method schema, re-exported
     Extras,
     HumanScalePriorExtra,
     HumansStage,
-    HumanWeights,
+    HumanTerms,
     IouSubsetExtra,
     JointStage,
-    JointWeights,
+    JointTerms,
     MethodConfig,
     ObjectsStage,
     PairDepthExtra,
     PhosaClassWeights,
-    PhosaObjects,
-    PhosaStage,
+    PoseSearch,
     ReprojectionExtra,
 )
 from recon.errors import input_error
@@ -43,14 +42,26 @@ from recon.inputs.photo_suite import NAME as PHOTO_SUITE
 
 CONFIG_DIR = Path(__file__).resolve().parents[1] / "conf"
 METHODS = ("ours", "paper", "phosa", "independent")
-# The paper's own components (Table 3's first block) and the extras ours adds to the paper
-# (its second block); each ablation file says which block it belongs to (AblationConfig.group).
-PAPER_ABLATIONS = ("no_collision", "no_depth", "no_interaction", "no_occ_sil", "no_inpaint")
-EXTRA_ABLATIONS = ("no_depth_search", "no_pair_depth", "no_collision_ramp", "no_reprojection",
-                   "no_human_scale_prior", "no_depth_prior", "no_iou_subset",
-                   "no_occluder_order")
-ABLATIONS = ("full", *PAPER_ABLATIONS, *EXTRA_ABLATIONS)
 ABLATION_GROUPS = ("none", "paper", "extra")
+
+
+def _ablations_by_group() -> dict[str, tuple[str, ...]]:
+    """Each ablation file's group (its ``ablation.group``): the one home of which block an
+    ablation belongs to (Table 3's first block, the paper's components; its second, ours'
+    extras)."""
+    import yaml
+
+    out: dict[str, list[str]] = {g: [] for g in ABLATION_GROUPS}
+    for path in sorted((CONFIG_DIR / "ablation").glob("*.yaml")):
+        group = (yaml.safe_load(path.read_text()) or {}).get("ablation", {}).get("group", "none")
+        out.setdefault(group, []).append(path.stem)
+    return {g: tuple(names) for g, names in out.items()}
+
+
+_GROUPS = _ablations_by_group()
+PAPER_ABLATIONS = _GROUPS["paper"]
+EXTRA_ABLATIONS = _GROUPS["extra"]
+ABLATIONS = (*_GROUPS["none"], *PAPER_ABLATIONS, *EXTRA_ABLATIONS)
 EXTRAS = ("depth_search", "pair_depth", "collision_ramp", "reprojection", "human_scale_prior",
           "depth_prior", "iou_subset", "occluder_order")
 DETECTORS = ("colour_key", "coco")
@@ -95,21 +106,11 @@ class BodyConfig:
 
 @dataclass
 class AblationConfig:
+    """An ablation is a delta on the method config (``conf/ablation/<name>.yaml``, package
+    _global_); this node names it and its report block."""
+
     name: str = "full"
     group: str = "none"  # report block: none (full) | paper (its components) | extra (ours')
-    collision: bool = True  # human-human and human-object collision terms
-    depth: bool = True  # depth-ordering terms
-    interaction: bool = True  # interaction terms (coarse and fine)
-    occ_sil: bool = True  # occlusion-aware silhouette (eq. 12: inpainting, edge term, eta)
-    inpaint: bool = True  # fit on inpainted occluder subsets (eta and edge term kept)
-    depth_search: bool = True  # the extras: each flag switches one off
-    pair_depth: bool = True
-    collision_ramp: bool = True
-    reprojection: bool = True
-    human_scale_prior: bool = True
-    depth_prior: bool = True
-    iou_subset: bool = True
-    occluder_order: bool = True
 
 
 @dataclass
@@ -224,124 +225,68 @@ def validate(cfg: DictConfig) -> None:
     if cfg.body.model == "smplx" and not cfg.body.model_path:
         raise input_error("config", "body.model_path", cfg.body.model_path,
                           "the folder of the SMPL-X model files when body.model=smplx")
-    for stage in ("humans", "objects", "joint"):
-        node = cfg.method[stage]
-        _check_range(f"method.{stage}.iterations", node.iterations, 0)
-        _check_range(f"method.{stage}.lr", node.lr, 0.0)
-    for key, dofs in (("method.humans.optimise", cfg.method.humans.optimise),
-                      ("method.joint.optimise_humans", cfg.method.joint.optimise_humans)):
-        for dof in dofs:
-            _check_choice(key, dof, HUMAN_DOF)
+    _check_method(cfg.method)
+    _check_choice("ablation.group", cfg.ablation.group, ABLATION_GROUPS)
+
+
+def _check_method(m) -> None:
     for stage in ("humans", "joint"):
-        for term, weight in cfg.method[stage].weights.items():
-            _check_range(f"method.{stage}.weights.{term}", weight, 0.0)
-    _check_range("method.joint.lr_rotation", cfg.method.joint.lr_rotation, 0.0)
-    _check_extras(cfg.method.extras)
-    _check_ablation(cfg.ablation)
-    if cfg.method.phosa.enabled:
-        _check_phosa(cfg.method.phosa)
-    _check_range("method.objects.hypotheses", cfg.method.objects.hypotheses, 1)
-    _check_range("method.objects.exemplars", cfg.method.objects.exemplars, 1)
-    _check_range("method.objects.edge_weight", cfg.method.objects.edge_weight, 0.0)
+        node = m[stage]
+        if node.enabled:
+            _check_range(f"method.{stage}.iterations", node.iterations, 0)
+            _check_range(f"method.{stage}.lr", node.lr, 0.0)
+    if m.humans.enabled:
+        for dof in m.humans.optimise:
+            _check_choice("method.humans.optimise", dof, HUMAN_DOF)
+    if m.joint.enabled:
+        for dof in m.joint.optimise_humans:
+            _check_choice("method.joint.optimise_humans", dof, ("translation", "scale"))
+    if m.humans.enabled or m.joint.enabled:
+        _check_weights(m.joint)
+    _check_range("method.objects.exemplars", m.objects.exemplars, 1)
+    ob = m.objects.search
+    for key in ("hypotheses", "batch", "iterations"):
+        _check_range(f"method.objects.search.{key}", ob[key], 1)
+    for key in ("lr", "edge_weight", "offscreen_weight"):
+        _check_range(f"method.objects.search.{key}", ob[key], 0.0)
+    _check_range("method.objects.search.resolution", ob.resolution, 16)
+    _check_range("method.objects.search.reference_resolution", ob.reference_resolution, 16)
+    if ob.edge_kernel < 3 or ob.edge_kernel % 2 == 0:
+        raise input_error("config", "method.objects.search.edge_kernel", ob.edge_kernel,
+                          "an odd number >= 3")
+    _check_extras(m.extras)
+
+
+def _check_weights(j) -> None:
+    if "default" not in j.weights:
+        raise input_error("config", "method.joint.weights", sorted(j.weights),
+                          "a 'default' row beside the class rows")
+    for cls, row in j.weights.items():
+        for term, weight in row.items():
+            _check_range(f"method.joint.weights.{cls}.{term}", weight, 0.0)
+    for cls, z in j.z_threshold.items():
+        _check_range(f"method.joint.z_threshold.{cls}", z, 0.0)
+    _check_range("method.joint.h_z_threshold", j.h_z_threshold, 0.0)
+    _check_range("method.joint.silhouette_resolution", j.silhouette_resolution, 16)
+    _check_range("method.joint.max_gap", j.max_gap, 1e-6)
+
+
+_EXTRA_RANGES = {  # (extra, key): (lo, hi)
+    ("collision_ramp", "factor"): (1.0, None), ("depth_search", "candidates"): (2, 64),
+    ("depth_search", "range"): (0.0, 1.0), ("pair_depth", "humans_depth"): (0.0, None),
+    ("pair_depth", "h_depth"): (0.0, None), ("pair_depth", "ho_depth"): (0.0, None),
+    ("reprojection", "humans"): (0.0, None), ("reprojection", "joint"): (0.0, None),
+    ("human_scale_prior", "weight"): (0.0, None), ("depth_prior", "weight"): (0.0, None),
+    ("depth_prior", "people_sigma"): (1e-3, None), ("occluder_order", "margin"): (0.0, 1.0),
+    ("occluder_order", "quantile"): (0.0, 1.0),
+}
 
 
 def _check_extras(extras) -> None:
-    _check_range("method.extras.collision_ramp.factor", extras.collision_ramp.factor, 1.0)
-    _check_range("method.extras.depth_search.candidates", extras.depth_search.candidates, 2, 64)
-    _check_range("method.extras.depth_search.range", extras.depth_search.range, 0.0, 1.0)
-    for key in ("humans_depth", "h_depth", "ho_depth"):
-        _check_range(f"method.extras.pair_depth.{key}", extras.pair_depth[key], 0.0)
-    for key in ("humans", "joint"):
-        _check_range(f"method.extras.reprojection.{key}", extras.reprojection[key], 0.0)
-    _check_range("method.extras.human_scale_prior.weight", extras.human_scale_prior.weight, 0.0)
-    _check_range("method.extras.depth_prior.weight", extras.depth_prior.weight, 0.0)
-    _check_range("method.extras.depth_prior.people_sigma", extras.depth_prior.people_sigma,
-                 1e-3)
-    _check_range("method.extras.occluder_order.margin", extras.occluder_order.margin, 0.0, 1.0)
-    _check_range("method.extras.occluder_order.quantile", extras.occluder_order.quantile,
-                 0.0, 1.0)
-
-
-def _check_ablation(ab) -> None:
-    _check_choice("ablation.group", ab.group, ABLATION_GROUPS)
-    expected = ("paper" if ab.name in PAPER_ABLATIONS else
-                "extra" if ab.name in EXTRA_ABLATIONS else "none")
-    if ab.group != expected:
-        raise input_error("config", "ablation.group", ab.group,
-                          f"'{expected}' for ablation '{ab.name}'")
-
-
-def _check_phosa(ph) -> None:
-    if "default" not in ph.weights:
-        raise input_error("config", "method.phosa.weights", sorted(ph.weights),
-                          "a 'default' row beside the class rows")
-    for cls, row in ph.weights.items():
-        for term, weight in row.items():
-            _check_range(f"method.phosa.weights.{cls}.{term}", weight, 0.0)
-    for cls, z in ph.z_threshold.items():
-        _check_range(f"method.phosa.z_threshold.{cls}", z, 0.0)
-    _check_range("method.phosa.iterations", ph.iterations, 0)
-    _check_range("method.phosa.lr", ph.lr, 0.0)
-    _check_range("method.phosa.silhouette_resolution", ph.silhouette_resolution, 16)
-    _check_range("method.phosa.max_gap", ph.max_gap, 1e-6)
-    ob = ph.objects
-    for key in ("hypotheses", "batch", "iterations"):
-        _check_range(f"method.phosa.objects.{key}", ob[key], 1)
-    _check_range("method.phosa.objects.resolution", ob.resolution, 16)
-    _check_range("method.phosa.objects.reference_resolution", ob.reference_resolution, 16)
-    if ob.edge_kernel < 3 or ob.edge_kernel % 2 == 0:
-        raise input_error("config", "method.phosa.objects.edge_kernel", ob.edge_kernel,
-                          "an odd number >= 3")
-
-
-def extra_enabled(cfg: DictConfig, name: str) -> bool:
-    """Whether ours' extra ``name`` runs: the method switches it on and the ablation keeps it."""
-    if name not in EXTRAS:
-        raise input_error("config", "extra", name, "one of " + ", ".join(EXTRAS))
-    return bool(cfg.method.extras[name].enabled) and bool(cfg.ablation[name])
-
-
-# Which ablation flag switches each weight off; weights not listed are never ablated.
-_ABLATION_OF_TERM = {
-    "collision": "collision", "h_collision": "collision", "ho_collision": "collision",
-    "depth": "depth", "h_depth": "depth", "ho_depth": "depth",
-    "interaction": "interaction", "h_interaction": "interaction",
-    "ho_interaction": "interaction", "ho_interaction_fine": "interaction",
-}  # occ_sil is not a weight flag: no_occ_sil changes the term's form (object_fit_options)
-
-
-def ablated_weights(weights: Mapping[str, float], ablation: Mapping[str, Any]) -> dict[str, float]:
-    """The stage's loss weights with the ablation's flags multiplied in (off -> 0).
-
-    ``weights`` is ``cfg.method.<stage>.weights``, ``ablation`` is ``cfg.ablation``. A stage
-    skips terms whose weight is 0, so an ablated term costs nothing.
-    """
-    out = {}
-    for term, weight in weights.items():
-        flag = _ABLATION_OF_TERM.get(term)
-        keep = True if flag is None else bool(ablation[flag])
-        out[term] = float(weight) if keep else 0.0
-    return out
-
-
-@dataclass(frozen=True)
-class ObjectFitOptions:
-    """How the object stage fits silhouettes once the ablation is applied."""
-
-    inpainting: bool
-    eta: bool
-    edge_weight: float
-
-
-def object_fit_options(cfg: DictConfig) -> ObjectFitOptions:
-    """``no_occ_sil`` drops eq. 12: objects are fitted on the occluded mask with a plain masked
-    L2 (no inpainting, no edge term, no eta). ``no_inpaint`` only stops the inpainting: the
-    fit uses the occluded mask with eta and the edge term."""
-    objects = cfg.method.objects
-    if not cfg.ablation.occ_sil:
-        return ObjectFitOptions(inpainting=False, eta=False, edge_weight=0.0)
-    return ObjectFitOptions(inpainting=bool(objects.inpainting) and bool(cfg.ablation.inpaint),
-                            eta=bool(objects.eta), edge_weight=float(objects.edge_weight))
+    """The settings of every extra that is switched on."""
+    for (name, key), (lo, hi) in _EXTRA_RANGES.items():
+        if extras[name].enabled:
+            _check_range(f"method.extras.{name}.{key}", extras[name][key], lo, hi)
 
 
 def to_yaml(cfg: DictConfig) -> str:

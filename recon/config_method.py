@@ -1,5 +1,11 @@
-"""The method group's schema (``conf/method/*.yaml``): the three stages, ours' extras and
-PHOSA's released constants. Registered with the rest through ``recon.config.Config``."""
+"""The method group's schema (``conf/method/*.yaml``): the three stages and ours' extras.
+
+Every value's one home is its YAML: ``phosa.yaml`` holds PHOSA's released constants,
+``paper.yaml`` the paper's additions on top of it, ``ours.yaml`` the extras on top of the
+paper; the fields here have no defaults (MISSING) except the switches (a stage or an extra
+off, a term on), so a value no file sets fails loudly instead of taking a second, silent
+default. Registered with the rest through ``recon.config.Config``.
+"""
 
 from __future__ import annotations
 
@@ -9,56 +15,95 @@ from omegaconf import MISSING
 
 
 @dataclass
-class HumanWeights:
-    collision: float = 10.0
-    depth: float = 1.0  # PHOSA's ordinal depth (pixel sum at 640 px / pairs)
-    interaction: float = 0.01
+class PoseSearch:
+    """PHOSA's object pose search: random rotations, each refined on the target mask."""
 
-
-@dataclass
-class HumansStage:
-    enabled: bool = True
-    iterations: int = 60
-    lr: float = 0.01
-    optimise: list[str] = field(default_factory=lambda: ["rotation", "translation", "scale"])
-    weights: HumanWeights = field(default_factory=HumanWeights)
+    hypotheses: int = MISSING  # rotations drawn uniformly on SO(3)
+    batch: int = MISSING  # hypotheses rendered together
+    iterations: int = MISSING  # Adam steps per hypothesis
+    lr: float = MISSING
+    edge_weight: float = MISSING  # chamfer on mask edges
+    offscreen_weight: float = MISSING
+    edge_kernel: int = MISSING  # edge band max-pool at the reference crop
+    edge_power: float = MISSING  # EDT ** power
+    reference_resolution: int = MISSING  # the crop the pixel sums are counted at
+    resolution: int = MISSING  # the crop rendered; sums rescaled to the reference
 
 
 @dataclass
 class ObjectsStage:
-    exemplars: int = 2  # exemplar meshes tried per category
-    hypotheses: int = 32  # initial rotations per exemplar and target (coarse pass)
-    iterations: int = 40  # refinement iterations of the best few hypotheses
-    lr: float = 0.05  # rotation step (axis-angle, radians)
-    resolution: int = 128  # silhouette crop size in pixels of the refinement
-    inpainting: bool = True  # fit on inpainted occluder subsets
-    eta: bool = True  # no-occlusion indicator in the masked L2
-    edge_weight: float = 0.5  # chamfer term on mask edges
+    """Stage 2: each object's pose (and exemplar) from its mask by the pose search."""
+
+    exemplars: int = MISSING  # the category's first N library exemplars tried
+    occluder_subsets: bool = MISSING  # fit on inpainted occluder subsets too (the paper)
+    eta: bool = MISSING  # keep only the no-occlusion indicator's pixels (PHOSA's target >= 0)
+    search: PoseSearch = field(default_factory=PoseSearch)
 
 
 @dataclass
-class JointWeights:
-    h_collision: float = 10.0
-    h_depth: float = 1.0
-    h_interaction: float = 0.01
-    ho_collision: float = 10.0
-    ho_depth: float = 1.0
-    ho_interaction: float = 0.05
-    ho_interaction_fine: float = 0.2
-    occ_sil: float = 10.0
-    scale_prior: float = 0.1
+class HumanTerms:
+    h_collision: bool = True
+    h_depth: bool = True
+    h_interaction: bool = True
+
+
+@dataclass
+class HumansStage:
+    """Stage 1 (the paper's): each person's R, t, s on L_HHI."""
+
+    enabled: bool = False
+    iterations: int = MISSING
+    lr: float = MISSING
+    optimise: list[str] = MISSING
+    # weights: the joint stage's person row (collision, depth, inter), its h_z_threshold
+    terms: HumanTerms = field(default_factory=HumanTerms)
+
+
+@dataclass
+class PhosaClassWeights:
+    """One row of PHOSA's per-class loss weights."""
+
+    inter: float = MISSING
+    depth: float = MISSING
+    inter_part: float = MISSING
+    sil: float = MISSING
+    collision: float = MISSING
+    scale: float = MISSING
+    scale_person: float = MISSING
+
+
+@dataclass
+class JointTerms:
+    """Which terms of the joint loss a method computes (``recon.optimize.joint_loss``)."""
+
+    sil: bool = True
+    depth: bool = True
+    inter: bool = True
+    inter_part: bool = True
+    scale: bool = True
+    scale_person: bool = True
+    h_collision: bool = True
+    ho_collision: bool = True
+    h_interaction: bool = True
 
 
 @dataclass
 class JointStage:
-    enabled: bool = True
-    iterations: int = 150
-    lr: float = 0.01
-    optimise_humans: list[str] = field(default_factory=lambda: ["translation", "scale"])
-    lr_rotation: float = 0.003  # objects' rotation (axis-angle, rad per step)
-    # human-object collision ignores hands and the gripped part of held objects
-    grip_exclusion: bool = False
-    weights: JointWeights = field(default_factory=JointWeights)
+    """Stage 3: PHOSA's joint stage, plus the paper's terms where ``terms`` switch them on."""
+
+    enabled: bool = False
+    iterations: int = MISSING
+    lr: float = MISSING
+    optimise_humans: list[str] = MISSING  # scale (PHOSA), translation (the paper)
+    terms: JointTerms = field(default_factory=JointTerms)
+    eta: bool = MISSING  # the silhouette keeps eta's pixels (PHOSA's target >= 0)
+    silhouette_resolution: int = MISSING  # crop of each object's silhouette term
+    max_gap: float = MISSING  # depth difference clamp
+    weights: dict[str, PhosaClassWeights] = field(default_factory=dict)  # class + default
+    z_threshold: dict[str, float] = field(default_factory=dict)  # interaction z gap per class
+    # person-person interaction (weight: the person row's inter): two people whose image
+    # boxes overlap and whose z gap is below this (m)
+    h_z_threshold: float = MISSING
 
 
 @dataclass
@@ -66,26 +111,26 @@ class DepthSearchExtra:
     """Before the joint stage's steps, slide each instance along its viewing rays."""
 
     enabled: bool = False
-    candidates: int = 9  # depths tried per instance
-    range: float = 0.4  # within exp(+-range) of where it is
-    people: bool = True  # people slide too (before the objects)
+    candidates: int = MISSING  # depths tried per instance
+    range: float = MISSING  # within exp(+-range) of where it is
+    people: bool = MISSING  # people slide too (before the objects)
 
 
 @dataclass
 class PairDepthExtra:
-    """Depth order as a mean over each pair's contested pixels (joint stage) and a mean over
-    the image (human stage), with these weights, instead of PHOSA's pixel sums."""
+    """Depth order normalised per pair (joint stage) and over the image (human stage),
+    with these weights, instead of PHOSA's pixel sums over the overlapping pairs."""
 
     enabled: bool = False
-    humans_depth: float = 300.0  # human stage, mean over the image's pixels
-    h_depth: float = 10.0  # joint stage, per pair
-    ho_depth: float = 10.0
+    humans_depth: float = MISSING  # human stage, mean over the image's pixels
+    h_depth: float = MISSING  # joint stage, per pair
+    ho_depth: float = MISSING
 
 
 @dataclass
 class CollisionRampExtra:
     enabled: bool = False
-    factor: float = 20.0  # collision weights grow geometrically to this multiple
+    factor: float = MISSING  # collision weights grow geometrically to this multiple
 
 
 @dataclass
@@ -93,8 +138,8 @@ class ReprojectionExtra:
     """Keep each person's image position (centroid reprojection) in both stages."""
 
     enabled: bool = False
-    humans: float = 50.0
-    joint: float = 50.0
+    humans: float = MISSING
+    joint: float = MISSING
 
 
 @dataclass
@@ -102,25 +147,22 @@ class HumanScalePriorExtra:
     """A scale prior on people in the human stage: sum (s - 1)^2."""
 
     enabled: bool = False
-    weight: float = 10.0
+    weight: float = MISSING
 
 
 @dataclass
 class DepthPriorExtra:
-    """Joint stage: sum_i ((log z_i - log z_i0) / sigma_i)^2 — an instance moves in depth as
-    far as its depth is uncertain: people by ``people_sigma`` (a weak-perspective regressor's
-    relative depth error), objects by their category's relative size spread."""
+    """Joint stage: sum_i ((log z_i - log z_i0) / sigma_i)^2 (``recon.losses.depth_prior``)."""
 
     enabled: bool = False
-    weight: float = 5.0
-    people_sigma: float = 0.3
+    weight: float = MISSING
+    people_sigma: float = MISSING
 
 
 @dataclass
 class IouSubsetExtra:
     """Choose the occluder subset by each fit's soft IoU with its own target instead of the
-    paper's lowest L_occ-sil, which compares sums over different targets
-    (recon.optimize.objects.best_fit)."""
+    paper's lowest L_occ-sil (``recon.optimize.subset_rule``)."""
 
     enabled: bool = False
 
@@ -128,12 +170,12 @@ class IouSubsetExtra:
 @dataclass
 class OccluderOrderExtra:
     """Joint stage: an object whose chosen occluder subset removed people first slides back
-    along its viewing rays until it lies ``margin`` metres behind them where they overlap (at
-    the ``quantile`` of those pixels; recon.optimize.joint._push_behind_occluders)."""
+    along its viewing rays until it lies ``margin`` metres behind them where they overlap
+    (``recon.optimize.occluder_order``)."""
 
     enabled: bool = False
-    margin: float = 0.0
-    quantile: float = 0.9
+    margin: float = MISSING
+    quantile: float = MISSING
 
 
 @dataclass
@@ -151,53 +193,9 @@ class Extras:
 
 
 @dataclass
-class PhosaClassWeights:
-    """One row of PHOSA's per-class loss weights."""
-
-    inter: float = MISSING
-    depth: float = MISSING
-    inter_part: float = MISSING
-    sil: float = MISSING
-    collision: float = MISSING  # listed by the release, never computed
-    scale: float = MISSING
-    scale_person: float = MISSING
-
-
-@dataclass
-class PhosaObjects:
-    """PHOSA's object pose search: random rotations, each refined on its mask."""
-
-    hypotheses: int = 2000  # rotations drawn uniformly on SO(3)
-    batch: int = 500  # hypotheses rendered together
-    iterations: int = 50  # Adam steps per hypothesis
-    lr: float = 1e-3
-    edge_weight: float = 0.5  # chamfer on mask edges
-    offscreen_weight: float = 1000.0
-    edge_kernel: int = 7  # edge band max-pool at the reference crop
-    edge_power: float = 0.5  # EDT ** power
-    reference_resolution: int = 256  # the crop the sums are counted at
-    resolution: int = 32  # the crop rendered; sums rescaled to the reference
-
-
-@dataclass
-class PhosaStage:
-    """PHOSA as released: its object search and joint stage replace ours' (enabled)."""
-
-    enabled: bool = False
-    iterations: int = 400
-    lr: float = 1e-3
-    silhouette_resolution: int = 64  # joint silhouettes (a ratio to the kept pixels)
-    max_gap: float = 2.0  # depth difference clamp
-    weights: dict[str, PhosaClassWeights] = field(default_factory=dict)  # per class + default
-    z_threshold: dict[str, float] = field(default_factory=dict)  # interaction z gap per class
-    objects: PhosaObjects = field(default_factory=PhosaObjects)
-
-
-@dataclass
 class MethodConfig:
     name: str = MISSING
     humans: HumansStage = field(default_factory=HumansStage)
     objects: ObjectsStage = field(default_factory=ObjectsStage)
     joint: JointStage = field(default_factory=JointStage)
     extras: Extras = field(default_factory=Extras)
-    phosa: PhosaStage = field(default_factory=PhosaStage)

@@ -1,5 +1,5 @@
 """The steps ``recon.pipeline`` wires: detection, placing people from the regressor output,
-fitting objects (the paper's fit or PHOSA's pose search), SDF grids, and scenes in the
+fitting objects (PHOSA's pose search on each candidate target), SDF grids, and scenes in the
 exchange format; the stage settings come from ``recon.stage_settings``."""
 
 from __future__ import annotations
@@ -21,7 +21,6 @@ from recon.optimize.objects import (
     fit_candidates,
     object_fit,
 )
-from recon.optimize.phosa_objects import PhosaObjectSettings, phosa_fit
 from recon.optimize.state import ObjectFit, Person
 from recon.scene import Instance, Scene, mask_bbox
 from recon.stage_settings import StageSettings, stage_settings
@@ -252,37 +251,6 @@ CHOSEN_RGBA = (230, 160, 40, 200)
 CANDIDATE_RGBA = (120, 120, 200, 70)
 
 
-def _cached_phosa_fit(detections, k, exemplar, camera, scale_mean: float,
-                      settings: PhosaObjectSettings, record: StageRecord,
-                      cache: DiskCache | None, device) -> FitResult:
-    """PHOSA's pose search for detection ``k`` (its target ignores every other detection's
-    pixels), shared through the disk cache."""
-    own = detections[k].mask
-    others = np.zeros_like(own)
-    for j, d in enumerate(detections):
-        if j != k:
-            others |= d.mask
-
-    def compute() -> dict[str, np.ndarray]:
-        r = phosa_fit(exemplar, own, others, camera, scale_mean, settings, record, device)
-        return {"rotation": r.rotation.cpu().numpy(), "uvl": r.uvl.cpu().numpy(),
-                "log_s": np.array(r.log_s), "loss": np.array(r.loss)}
-
-    if cache is None:
-        data = compute()
-    else:
-        from recon.stage_cache import method_code_version
-
-        key = content_key(method_code_version(), own, others, camera.K,
-                          [camera.width, camera.height], repr(settings), exemplar.name,
-                          scale_mean)
-        data = cache.get_or_compute("phosa_object_fit", key, compute)
-    return FitResult(exemplar.name, Candidate((), own, None),
-                     torch.as_tensor(data["rotation"], device=device),
-                     torch.as_tensor(data["uvl"], device=device), float(data["log_s"]),
-                     float(data["loss"]))
-
-
 def fit_objects(inp, detections, library, settings: StageSettings, cache, device, tracker,
                 people: list[Person]) -> tuple[list[ObjectFit], StageRecord]:
     """Stage 2 for every object detection whose category has exemplars; each fit names the
@@ -298,24 +266,19 @@ def fit_objects(inp, detections, library, settings: StageSettings, cache, device
                         det.category)
             continue
         prior = library.scale_prior(det.category)
-        if isinstance(settings.objects, PhosaObjectSettings):
-            result = _cached_phosa_fit(detections, k, library.exemplars(det.category)[0],
-                                       inp.camera, float(prior.mean), settings.objects, record,
-                                       cache, device)
-        else:
-            candidates = _candidates(inp, detections, k, settings, cache, tracker)
-            if not candidates:
-                raise ReconError(f"{inp.name}: object {k} ({det.category}) has no usable "
-                                 "target mask")
-            exemplars = library.exemplars(det.category)[: settings.objects.exemplars]
-            tried, chosen = _cached_fits(det, exemplars, candidates, inp.camera,
-                                         float(prior.mean), settings.objects, record, cache,
-                                         device)
-            result = tried[chosen]
-            if tracker is not None:
-                _log_fits(tracker, k, det.category, tried, chosen, library, inp.camera,
-                          float(prior.mean), float(prior.std), settings.objects.subset_rule,
-                          device)
+        candidates = _candidates(inp, detections, k, settings, cache, tracker)
+        if not candidates:
+            raise ReconError(f"{inp.name}: object {k} ({det.category}) has no usable "
+                             "target mask")
+        exemplars = library.exemplars(det.category)[: settings.objects.exemplars]
+        tried, chosen = _cached_fits(det, exemplars, candidates, inp.camera,
+                                     float(prior.mean), settings.objects, record, cache,
+                                     device)
+        result = tried[chosen]
+        if tracker is not None:
+            _log_fits(tracker, k, det.category, tried, chosen, library, inp.camera,
+                      float(prior.mean), float(prior.std), settings.objects.subset_rule,
+                      device)
         fit = object_fit(f"obj{k}", det.category, library.get(result.exemplar), result,
                          det.mask, inp.camera, float(prior.mean), float(prior.std), device)
         fit.occluders = tuple(person_of[j] for j in fit.subset if j in person_of)

@@ -15,8 +15,6 @@ from recon.config import (
     EXTRAS,
     METHODS,
     PAPER_ABLATIONS,
-    ablated_weights,
-    object_fit_options,
     validate,
 )
 from recon.config import compose_config as compose_fresh
@@ -48,7 +46,7 @@ def test_default_config_is_the_full_method_on_the_built_in_suite():
     assert cfg.occlusion.iou_threshold == 0.0 and cfg.occlusion.max_occluders == 4
     assert cfg.tracker.kind == "rerun" and cfg.body.model == "anny"
     assert cfg.method.humans.enabled and cfg.method.joint.enabled
-    assert cfg.method.objects.inpainting and cfg.method.objects.eta
+    assert cfg.method.objects.occluder_subsets and cfg.method.objects.eta
 
 
 def test_method_and_ablation_options_match_the_names_validation_knows():
@@ -69,58 +67,85 @@ def test_every_group_option_composes_and_validates(group):
             assert cfg[group].name == option
 
 
-def test_ours_is_the_paper_with_every_extra_switched_on():
-    from recon.pipeline_parts import stage_settings
+def _settings(overrides=()):
+    from recon.stage_settings import stage_settings
 
+    return stage_settings(compose_config(list(overrides)))
+
+
+def test_ours_is_the_paper_with_every_extra_switched_on():
     ours, paper = compose_config(), compose_config(["method=paper"])
     assert all(ours.method.extras[name].enabled for name in EXTRAS)
     assert not any(paper.method.extras[name].enabled for name in EXTRAS)
     for stage in ("humans", "objects", "joint"):  # the paper's settings are ours' base
         assert ours.method[stage] == paper.method[stage]
-    p = stage_settings(paper)
+    p = _settings(["method=paper"])
     assert p.joint.depth_search == 0 and p.joint.collision_ramp == 1.0
-    assert p.joint.depth_normalisation == p.humans.depth_normalisation == "phosa"
-    assert p.joint.weights["reprojection"] == p.humans.weights["reprojection"] == 0.0
-    assert p.humans.weights["scale_prior"] == 0.0
-    o = stage_settings(ours)
+    assert p.joint.loss.depth_reduction == p.humans.loss.depth_reduction == "phosa"
+    assert p.joint.loss.depth_weights is None and p.humans.loss.depth_weights is None
+    assert p.joint.loss.reprojection == p.humans.loss.reprojection == 0.0
+    assert "scale_person" not in p.humans.loss.terms and p.joint.loss.depth_prior == 0.0
+    assert not p.joint.occluder_order and p.objects.subset_rule == "loss"
+    o = _settings()
     assert (o.joint.depth_search, o.joint.depth_search_range) == (9, 0.4)
     assert o.joint.collision_ramp == 20.0
-    assert (o.joint.depth_normalisation, o.humans.depth_normalisation) == ("pair", "image")
-    assert (o.joint.weights["h_depth"], o.joint.weights["ho_depth"]) == (10.0, 10.0)
-    assert o.humans.weights["h_depth"] == 300.0
-    assert o.joint.weights["reprojection"] == o.humans.weights["reprojection"] == 50.0
-    assert o.humans.weights["scale_prior"] == 10.0
-    assert o.joint.weights["depth_prior"] == 5.0 and o.joint.people_depth_sigma == 0.3
-    assert p.joint.weights["depth_prior"] == 0.0
+    assert (o.joint.loss.depth_reduction, o.humans.loss.depth_reduction) == ("pair", "image")
+    assert o.joint.loss.depth_weights == (10.0, 10.0)
+    assert o.humans.loss.depth_weights == (300.0, 300.0)
+    assert o.joint.loss.reprojection == o.humans.loss.reprojection == 50.0
+    assert o.humans.loss.person_scale_weight == 10.0 and "scale_person" in o.humans.loss.terms
+    assert o.joint.loss.depth_prior == 5.0 and o.joint.loss.people_depth_sigma == 0.3
     assert o.joint.occluder_order and (o.joint.occluder_margin, o.joint.occluder_quantile) == \
         (0.1, 0.9)
-    assert not p.joint.occluder_order
+    assert o.objects.subset_rule == "iou"
+
+
+def test_the_paper_is_phosa_plus_its_additions():
+    """Every PHOSA value the paper keeps is the same in both configs; the paper adds the human
+    stage, occluder subsets, a second exemplar, the collision and person-person terms and
+    people's translation in the joint stage."""
+    ph, pa = compose_config(["method=phosa"]).method, compose_config(["method=paper"]).method
+    assert pa.objects.search == ph.objects.search
+    for key in ("iterations", "lr", "eta", "silhouette_resolution", "max_gap", "weights",
+                "z_threshold"):
+        assert pa.joint[key] == ph.joint[key], key
+    for term in ("sil", "depth", "inter", "inter_part", "scale", "scale_person"):
+        assert ph.joint.terms[term] and pa.joint.terms[term], term
+    for term in ("h_collision", "ho_collision", "h_interaction"):
+        assert not ph.joint.terms[term] and pa.joint.terms[term], term
+    assert not ph.humans.enabled and pa.humans.enabled
+    assert list(pa.humans.optimise) == ["rotation", "translation", "scale"]
+    assert list(ph.joint.optimise_humans) == ["scale"]
+    assert list(pa.joint.optimise_humans) == ["translation", "scale"]
+    assert (ph.objects.exemplars, pa.objects.exemplars) == (1, 2)
+    assert not ph.objects.occluder_subsets and pa.objects.occluder_subsets
 
 
 @pytest.mark.parametrize("ablation, check", [
     ("no_depth_search", lambda s: s.joint.depth_search == 0),
-    ("no_pair_depth", lambda s: s.joint.depth_normalisation == "phosa"
-     and s.humans.depth_normalisation == "phosa" and s.joint.weights["ho_depth"] == 1.0),
+    ("no_pair_depth", lambda s: s.joint.loss.depth_reduction == "phosa"
+     and s.humans.loss.depth_reduction == "phosa" and s.joint.loss.depth_weights is None),
     ("no_collision_ramp", lambda s: s.joint.collision_ramp == 1.0),
-    ("no_reprojection", lambda s: s.joint.weights["reprojection"] == 0.0
-     and s.humans.weights["reprojection"] == 0.0),
-    ("no_human_scale_prior", lambda s: s.humans.weights["scale_prior"] == 0.0),
-    ("no_depth_prior", lambda s: s.joint.weights["depth_prior"] == 0.0),
+    ("no_reprojection", lambda s: s.joint.loss.reprojection == 0.0
+     and s.humans.loss.reprojection == 0.0),
+    ("no_human_scale_prior", lambda s: "scale_person" not in s.humans.loss.terms),
+    ("no_depth_prior", lambda s: s.joint.loss.depth_prior == 0.0),
     ("no_occluder_order", lambda s: not s.joint.occluder_order),
+    ("no_iou_subset", lambda s: s.objects.subset_rule == "loss"),
 ])
 def test_each_extra_ablation_turns_off_only_its_extra(ablation, check):
     from dataclasses import asdict
 
-    from recon.pipeline_parts import stage_settings
-
-    full = stage_settings(compose_config())
-    ablated = stage_settings(compose_config([f"ablation={ablation}"]))
+    full = _settings()
+    ablated = _settings([f"ablation={ablation}"])
     assert check(ablated) and not check(full)
+    stages = ("humans", "joint") if ablation != "no_iou_subset" else ("objects",)
     changed = {stage for stage in ("humans", "joint", "objects")
                if asdict(getattr(full, stage)) != asdict(getattr(ablated, stage))}
-    assert changed <= {"humans", "joint"}
+    assert changed <= set(stages)
     cfg = compose_config([f"ablation={ablation}"])
     assert cfg.ablation.group == "extra" and ablation in EXTRA_ABLATIONS
+    assert cfg.method.extras[ablation.removeprefix("no_")].enabled is False
 
 
 def test_ablation_groups_name_the_report_blocks():
@@ -129,19 +154,21 @@ def test_ablation_groups_name_the_report_blocks():
         expected = "none" if name == "full" else (
             "paper" if name in PAPER_ABLATIONS else "extra")
         assert cfg.ablation.group == expected, name
-    assert len(PAPER_ABLATIONS) == 5 and len(EXTRA_ABLATIONS) == len(EXTRAS)
-    bad = compose_config(["ablation=no_depth_search", "ablation.group=paper"])
+        assert cfg.ablation.name == name
+    assert set(PAPER_ABLATIONS) == {"no_collision", "no_depth", "no_interaction", "no_occ_sil",
+                                    "no_inpaint"}
+    assert {a.removeprefix("no_") for a in EXTRA_ABLATIONS} == set(EXTRAS)
     with pytest.raises(ReconError, match="ablation.group"):
-        validate(bad)
+        validate(compose_config(["ablation.group=other"]))
 
 
 def test_phosa_carries_the_released_numbers():
     """conf/method/phosa.yaml against PHOSA's constants (phosa/constants.py, 15f864d)."""
     cfg = compose_config(["method=phosa"])
-    ph = cfg.method.phosa
-    assert ph.enabled and not cfg.method.humans.enabled and not cfg.method.objects.inpainting
-    assert (ph.iterations, ph.lr, ph.max_gap) == (400, 1e-3, 2.0)
-    ob = ph.objects
+    m = cfg.method
+    assert not m.humans.enabled and not m.objects.occluder_subsets and m.joint.enabled
+    assert (m.joint.iterations, m.joint.lr, m.joint.max_gap) == (400, 1e-3, 2.0)
+    ob = m.objects.search
     assert (ob.hypotheses, ob.iterations, ob.lr) == (2000, 50, 1e-3)
     assert (ob.edge_weight, ob.offscreen_weight, ob.edge_kernel, ob.edge_power) == \
         (0.5, 1000.0, 7, 0.5)
@@ -154,12 +181,15 @@ def test_phosa_carries_the_released_numbers():
         "skateboard": (10, 0.01, 50, 10, 100, 1e4, 1e3),
         "tennis_racket": (30, 0.01, 500, 10, 10, 1e4, 100)}
     terms = ("inter", "depth", "inter_part", "sil", "collision", "scale", "scale_person")
-    assert set(ph.weights) == set(released)
+    assert set(m.joint.weights) == set(released)
     for cls, row in released.items():
-        assert tuple(ph.weights[cls][t] for t in terms) == row, cls
-    assert dict(ph.z_threshold) == {"bat": 5, "bench": 3, "bicycle": 2, "laptop": 2.5,
-                                    "motorcycle": 5, "skateboard": 3, "surfboard": 5,
-                                    "tennis_racket": 5}
+        assert tuple(m.joint.weights[cls][t] for t in terms) == row, cls
+    assert dict(m.joint.z_threshold) == {"bat": 5, "bench": 3, "bicycle": 2, "laptop": 2.5,
+                                         "motorcycle": 5, "skateboard": 3, "surfboard": 5,
+                                         "tennis_racket": 5}
+    s = _settings(["method=phosa"])
+    assert s.joint.loss.terms == {"sil", "depth", "inter", "inter_part", "scale",
+                                  "scale_person"}  # collision listed, never computed
     from recon.categories import CATEGORIES
     from recon.losses import PHOSA_IMAGE_SIZE
 
@@ -173,19 +203,17 @@ def test_phosa_carries_the_released_numbers():
     assert CATEGORIES["bench"].body_parts == ("back", "buttocks")
 
 
-def test_phosa_ablation_flags_reach_its_class_rows():
-    from recon.pipeline_parts import stage_settings
-
-    s = stage_settings(compose_config(["method=phosa", "ablation=no_interaction"]))
-    assert all(r["inter"] == r["inter_part"] == 0 for r in s.joint.weights.values())
-    assert s.joint.weights["bench"]["depth"] == 0.1
+def test_phosa_ablations_reach_its_terms():
+    s = _settings(["method=phosa", "ablation=no_interaction"])
+    assert not {"inter", "inter_part"} & s.joint.loss.terms
+    assert s.joint.loss.rows["bench"]["depth"] == 0.1
 
 
 def test_phosa_config_without_a_default_row_fails_naming_the_key():
     cfg = compose_config(["method=phosa"])
     with open_dict(cfg):
-        del cfg.method.phosa.weights["default"]
-    with pytest.raises(ReconError, match="method.phosa.weights"):
+        del cfg.method.joint.weights["default"]
+    with pytest.raises(ReconError, match="method.joint.weights"):
         validate(cfg)
 
 
@@ -194,35 +222,32 @@ def test_independent_has_no_coherence_stages():
     assert not cfg.method.humans.enabled and not cfg.method.joint.enabled
 
 
-def test_no_collision_zeroes_both_human_and_human_object_collision_weights():
-    cfg = compose_config(["ablation=no_collision"])
-    joint = ablated_weights(cfg.method.joint.weights, cfg.ablation)
-    humans = ablated_weights(cfg.method.humans.weights, cfg.ablation)
-    assert joint["h_collision"] == joint["ho_collision"] == humans["collision"] == 0.0
-    assert joint["h_depth"] == cfg.method.joint.weights.h_depth > 0
-    assert joint["scale_prior"] == cfg.method.joint.weights.scale_prior
-
-
-@pytest.mark.parametrize("ablation, zeroed", [
-    ("no_depth", {"h_depth", "ho_depth"}),
-    ("no_interaction", {"h_interaction", "ho_interaction", "ho_interaction_fine"}),
-    ("no_occ_sil", set()),  # the silhouette term stays, as a plain masked L2
-    ("no_inpaint", set()),
-    ("full", set()),
+@pytest.mark.parametrize("ablation, humans, joint", [
+    ("no_collision", {"h_collision"}, {"h_collision", "ho_collision"}),
+    ("no_depth", {"depth"}, {"depth"}),
+    ("no_interaction", {"h_interaction"}, {"inter", "inter_part", "h_interaction"}),
+    ("no_occ_sil", set(), set()),  # the silhouette term stays, without eta
+    ("no_inpaint", set(), set()),
+    ("full", set(), set()),
 ])
-def test_each_ablation_switches_off_exactly_its_family(ablation, zeroed):
-    cfg = compose_config([f"ablation={ablation}"])
-    joint = ablated_weights(cfg.method.joint.weights, cfg.ablation)
-    assert {term for term, w in joint.items() if w == 0.0} == zeroed
+def test_each_paper_ablation_switches_off_exactly_its_family(ablation, humans, joint):
+    full, ablated = _settings(["method=paper"]), _settings(["method=paper",
+                                                            f"ablation={ablation}"])
+    assert full.humans.loss.terms - ablated.humans.loss.terms == humans
+    assert full.joint.loss.terms - ablated.joint.loss.terms == joint
+    assert ablated.joint.loss.terms <= full.joint.loss.terms
 
 
 def test_no_occ_sil_fits_objects_with_plain_masked_l2():
-    full = object_fit_options(compose_config())
-    assert full.inpainting and full.eta and full.edge_weight == 0.5
-    plain = object_fit_options(compose_config(["ablation=no_occ_sil"]))
-    assert (plain.inpainting, plain.eta, plain.edge_weight) == (False, False, 0.0)
-    no_inpaint = object_fit_options(compose_config(["ablation=no_inpaint"]))
-    assert (no_inpaint.inpainting, no_inpaint.eta, no_inpaint.edge_weight) == (False, True, 0.5)
+    full = _settings(["method=paper"])
+    assert full.inpainting and full.objects.use_eta and full.objects.search.edge_weight == 0.5
+    plain = _settings(["method=paper", "ablation=no_occ_sil"])
+    assert (plain.inpainting, plain.objects.use_eta, plain.objects.search.edge_weight) == \
+        (False, False, 0.0)
+    assert not plain.joint.loss.use_eta and full.joint.loss.use_eta
+    no_inpaint = _settings(["method=paper", "ablation=no_inpaint"])
+    assert (no_inpaint.inpainting, no_inpaint.objects.use_eta,
+            no_inpaint.objects.search.edge_weight) == (False, True, 0.5)
 
 
 def test_ablation_grid_sweeps_every_ablation_and_three_thresholds():
@@ -269,7 +294,8 @@ def test_cache_dir_follows_the_environment(monkeypatch, tmp_path):
     ("data.detector=yolo", "data.detector"),
     ("occlusion.inpainter=magic", "occlusion.inpainter"),
     ("optim.device=tpu", "optim.device"),
-    ("method.joint.weights.occ_sil=-1", "method.joint.weights.occ_sil"),
+    ("method.joint.weights.bench.sil=-1", "method.joint.weights.bench.sil"),
+    ("method.objects.search.edge_kernel=4", "method.objects.search.edge_kernel"),
     ("method.humans.optimise=[pose]", "method.humans.optimise"),
     ("tracker.log_every=0", "tracker.log_every"),
     ("data.limit=0", "data.limit"),
@@ -293,6 +319,6 @@ def test_unknown_group_option_is_refused_at_composition():
 
 def test_unknown_key_or_wrong_type_is_refused_by_the_schema():
     with pytest.raises(ConfigCompositionException, match="collission"):
-        compose_config(["method.joint.weights.h_collission=1"])
+        compose_config(["method.joint.terms.h_collission=true"])
     with pytest.raises(ConfigCompositionException, match="iterations"):
         compose_config(["method.joint.iterations=many"])

@@ -1,94 +1,44 @@
-"""Coarse and fine interaction losses and the two interaction tests."""
+"""PHOSA's interaction tests and loss, the one form every method uses, on known geometry."""
 
 import pytest
 import torch
 
-from recon.errors import ReconError
-from recon.losses import (
-    BoxOverlap2DZGap,
-    BoxOverlap3D,
-    PartPair,
-    coarse_interaction,
-    fine_interaction,
-)
+from recon.losses import box_iou, centroid_mse, image_box, person_partners, z_gap
 
 D = torch.float64
 
 
-def _cloud(centre, half=0.5, n=50, seed=0):
+def _cloud(centre, half=0.2, n=50, seed=0):
     g = torch.Generator().manual_seed(seed)
     return (torch.rand(n, 3, generator=g, dtype=D) * 2 - 1) * half + torch.tensor(centre, dtype=D)
 
 
-def test_coarse_is_centroid_distance_and_decreases():
-    values = []
-    for x in (0.8, 0.6, 0.4, 0.2):
-        a, b = _cloud([0, 0, 3]), _cloud([x, 0.1, 3], seed=1)
-        got = coarse_interaction([a, b], [(0, 1)])
-        assert got.item() == pytest.approx((a.mean(0) - b.mean(0)).norm().item())
-        values.append(got.item())
-    assert all(p > q for p, q in zip(values, values[1:], strict=False))
+def test_image_box_projects_and_grows_about_its_centre():
+    K = torch.tensor([[100.0, 0, 50], [0, 100.0, 40], [0, 0, 1]], dtype=D)
+    pts = torch.tensor([[0.0, 0.0, 2.0], [0.2, 0.4, 2.0]], dtype=D)
+    assert image_box(pts, K).tolist() == pytest.approx([50, 40, 60, 60])
+    assert image_box(pts, K, 1.0).tolist() == pytest.approx([45, 30, 65, 70])
+    assert box_iou([0, 0, 2, 2], [1, 1, 3, 3]) == pytest.approx(1 / 7)
+    assert box_iou([0, 0, 1, 1], [2, 2, 3, 3]) == 0.0
 
 
-def test_coarse_zero_when_boxes_apart():
-    a = _cloud([0, 0, 3]).requires_grad_(True)
-    b = _cloud([1.2, 0, 3], seed=1)
-    got = coarse_interaction([a, b], [(0, 1)])
-    assert got.item() == 0.0 and got.grad_fn is not None
-    assert coarse_interaction([a, b], [(0, 1)], BoxOverlap3D(expansion=0.5)).item() > 0
-    assert coarse_interaction([a, b], []).item() == 0.0
+def test_person_pairs_need_overlapping_boxes_and_a_small_z_gap():
+    K = torch.eye(3, dtype=D)
+    a, b = _cloud([0.0, 0.0, 4.0]), _cloud([0.1, 0.0, 4.2], seed=1)  # overlap, same depth
+    far = _cloud([0.1, 0.0, 6.0], seed=2)  # overlaps in the image, 1.4 m behind
+    side = _cloud([3.0, 0.0, 4.0], seed=3)  # beside: no image overlap
+    assert person_partners([a, b, far, side], 0.5, K) == [(0, 1)]
+    assert person_partners([a, far], 2.0, K) == [(0, 1)]
+    assert z_gap(a, far) == pytest.approx(float(far[:, 2].min() - a[:, 2].max()))
 
 
-def test_two_d_box_and_z_gap_test():
-    K = torch.tensor([[500.0, 0, 320], [0, 500, 240], [0, 0, 1]], dtype=D)
-    a = _cloud([0, 0, 3], half=0.2)
-    far_behind = _cloud([0, 0, 6], half=0.2, seed=1)  # same image box, 2.6 m z gap
-    assert not BoxOverlap3D()(a, far_behind)
-    assert BoxOverlap2DZGap(K, z_threshold=3.0)(a, far_behind)
-    assert not BoxOverlap2DZGap(K, z_threshold=2.0)(a, far_behind)
-    aside = _cloud([2, 0, 3], half=0.2, seed=2)
-    assert not BoxOverlap2DZGap(K, z_threshold=10.0)(a, aside)
-    got = coarse_interaction([a, far_behind], [(0, 1)], BoxOverlap2DZGap(K, z_threshold=3.0))
-    assert got.item() == pytest.approx((a.mean(0) - far_behind.mean(0)).norm().item())
-
-
-def test_fine_uses_part_vertices():
-    body = _cloud([0, 0, 3])
-    obj = _cloud([0.7, 0, 3], seed=1)
-    hand = torch.nonzero(body[:, 0] > 0.3)[:, 0]
-    handle = torch.nonzero(obj[:, 0] < 0.4)[:, 0]
-    pair = PartPair(0, hand, 1, handle)
-    got = fine_interaction([body, obj], [pair])
-    expected = (body[hand].mean(0) - obj[handle].mean(0)).norm().item()
-    assert got.item() == pytest.approx(expected)
-    far_part = PartPair(0, torch.nonzero(body[:, 0] < -0.3)[:, 0], 1, handle)
-    assert fine_interaction([body, obj], [far_part]).item() == 0.0
-
-
-def test_gradcheck():
-    a = _cloud([0, 0, 3], n=12).requires_grad_(True)
-    b = _cloud([0.4, 0.1, 3.2], n=10, seed=1).requires_grad_(True)
-    ids = torch.tensor([0, 3, 5])
-    assert torch.autograd.gradcheck(lambda a, b: coarse_interaction([a, b], [(0, 1)]), (a, b))
-    assert torch.autograd.gradcheck(
-        lambda a, b: fine_interaction([a, b], [PartPair(0, ids, 1, ids)], BoxOverlap3D(1.0)),
-        (a, b))
-
-
-def test_coincident_centroids_have_finite_gradient():
-    a = _cloud([0, 0, 3]).requires_grad_(True)
-    got = coarse_interaction([a, a.detach().clone()], [(0, 1)])
-    got.backward()
-    assert torch.isfinite(a.grad).all()
-
-
-def test_bad_input():
-    a, b = _cloud([0, 0, 3]), _cloud([0.1, 0, 3])
-    with pytest.raises(ReconError, match="pairs"):
-        coarse_interaction([a, b], [(0, 2)])
-    with pytest.raises(ReconError, match="a_ids"):
-        fine_interaction([a, b], [PartPair(0, torch.tensor([99]), 1, torch.tensor([0]))])
-    with pytest.raises(ReconError, match="vertices"):
-        coarse_interaction([a[:, :2], b], [(0, 1)])
-    with pytest.raises(ReconError, match="K"):
-        BoxOverlap2DZGap(torch.eye(2, dtype=D))
+def test_centroid_mse_gradient_pulls_centroids_together():
+    a = _cloud([0.0, 0.0, 4.0]).requires_grad_(True)
+    b = _cloud([0.6, 0.0, 4.0], seed=1)
+    loss = centroid_mse(a, b)
+    expected = ((a.mean(0) - b.mean(0)) ** 2).mean()
+    assert float(loss) == pytest.approx(float(expected))
+    loss.backward()
+    assert float(a.grad[:, 0].sum()) < 0  # moving a towards +x lowers the loss
+    assert torch.autograd.gradcheck(lambda x: centroid_mse(x, b), (a.detach().clone()
+                                                                     .requires_grad_(True),))

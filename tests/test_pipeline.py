@@ -13,8 +13,8 @@ from recon.pipeline import load_scene_input, reconstruct_scene
 
 def test_a_cached_rerun_gives_the_same_scene_without_optimising(occluded_suite, tmp_path):
     cfg = compose_config(["tracker=none", "method.humans.iterations=5",
-                          "method.joint.iterations=5", "method.objects.hypotheses=8",
-                          "method.objects.iterations=5"])
+                          "method.joint.iterations=5", "method.objects.search.hypotheses=8",
+                          "method.objects.search.iterations=5"])
     inp = load_scene_input(occluded_suite[0])
     cache = DiskCache(tmp_path)
     first = reconstruct_scene(inp, cfg, cache=cache)
@@ -37,8 +37,8 @@ def test_each_object_names_the_people_its_chosen_subset_removed(occluded_suite):
     from recon.pipeline_parts import detect, match_people
 
     cfg = compose_config(["tracker=none", "method.humans.enabled=false",
-                          "method.joint.enabled=false", "method.objects.hypotheses=8",
-                          "method.objects.iterations=5"])
+                          "method.joint.enabled=false", "method.objects.search.hypotheses=8",
+                          "method.objects.search.iterations=5"])
     removed_people = 0
     for folder in occluded_suite:
         inp = load_scene_input(folder)
@@ -54,7 +54,7 @@ def test_each_object_names_the_people_its_chosen_subset_removed(occluded_suite):
 
 def test_changed_settings_miss_the_cache(occluded_suite, tmp_path):
     base = ["tracker=none", "method.humans.iterations=3", "method.joint.iterations=3",
-            "method.objects.hypotheses=4", "method.objects.iterations=3"]
+            "method.objects.search.hypotheses=4", "method.objects.search.iterations=3"]
     inp = load_scene_input(occluded_suite[0])
     cache = DiskCache(tmp_path)
     reconstruct_scene(inp, compose_config(base), cache=cache)
@@ -74,9 +74,9 @@ def test_the_method_never_reads_the_ground_truth(occluded_suite, tmp_path, metho
     from recon.scene_io import write_scene
 
     quick = {"ours": ["method.humans.iterations=4", "method.joint.iterations=4",
-                      "method.objects.hypotheses=4", "method.objects.iterations=3"],
-             "phosa": ["method.phosa.iterations=4", "method.phosa.objects.hypotheses=8",
-                       "method.phosa.objects.batch=4", "method.phosa.objects.iterations=3"]}
+                      "method.objects.search.hypotheses=4", "method.objects.search.iterations=3"],
+             "phosa": ["method.joint.iterations=4", "method.objects.search.hypotheses=8",
+                       "method.objects.search.batch=4", "method.objects.search.iterations=3"]}
     cfg = compose_config([f"method={method}", "tracker=none", *quick[method]])
     blind = tmp_path / "blind" / occluded_suite[0].name
     shutil.copytree(occluded_suite[0], blind)

@@ -1,3 +1,5 @@
-name: no_depth_prior
-group: extra
-depth_prior: false
+# @package _global_
+# Ours without its extra 'depth_prior' (conf/method/ours.yaml says what it does).
+ablation: {name: no_depth_prior, group: extra}
+method:
+  extras: {depth_prior: {enabled: false}}

@@ -1,3 +1,6 @@
-name: no_interaction
-group: paper
-interaction: false
+# @package _global_
+# The interaction terms off: person-object coarse and fine, person-person.
+ablation: {name: no_interaction, group: paper}
+method:
+  humans: {terms: {h_interaction: false}}
+  joint: {terms: {inter: false, inter_part: false, h_interaction: false}}

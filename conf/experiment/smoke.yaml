@@ -10,17 +10,12 @@ method:
   humans:
     iterations: 3
   objects:
-    hypotheses: 2
-    iterations: 2
-    resolution: 64
-  joint:
-    iterations: 3
-  phosa:
-    iterations: 3
-    objects:
+    search:
       hypotheses: 4
       batch: 4
       iterations: 2
+  joint:
+    iterations: 3
 
 render:
   resolution: 64

@@ -1,5 +1,6 @@
-# Independent composition: each person and object on its own, no coherence stages (the
-# paper's object fit, people as the regressor placed them).
+# Independent composition: each person as the regressor placed it and each object fitted
+# alone by the paper's object stage (phosa's pose search on occluder subsets); no coherence
+# stages.
 defaults:
   - paper
   - _self_

@@ -1,24 +1,29 @@
-# Ours = the paper's method (paper.yaml) + these extras, each switched here and ablated by its
-# own file (ablation=no_<extra>, Table 3's "extras" block):
-# - depth_search: before the joint steps, each instance slides along its viewing rays to one
-#   of `candidates` depths within exp(+-range) when that at least halves the depth-order terms
-#   and lowers the joint loss (gradient steps cannot carry one instance through another);
-# - pair_depth: depth order as a sum over pairs of means over each pair's contested pixels
-#   (joint stage) and as a mean over the image (human stage), with their own weights, instead
-#   of PHOSA's pixel sums;
-# - collision_ramp: the collision weights grow geometrically x factor over the joint stage;
-# - reprojection: each person's centroid keeps its image position (both stages);
+# Ours = the paper's method (paper.yaml, on PHOSA's release) + these extras, each switched
+# here and ablated by its own file (ablation=no_<extra>, Table 3's "extras" block); each lives
+# in a module named for it:
+# - depth_search (recon.optimize.depth_search): before the joint steps, each instance slides
+#   along its viewing rays to one of `candidates` depths within exp(+-range) when that at
+#   least halves the depth term and lowers the joint loss (gradient steps cannot carry one
+#   instance through another);
+# - pair_depth (recon.losses.depth_order, reduction "pair" / "image"): depth order as a sum
+#   over pairs of each pair's pixel sum over its contested pixels (joint stage) and as a mean
+#   over the image (human stage), with its own weights instead of PHOSA's class rows;
+# - collision_ramp (recon.optimize.collision_ramp): the collision terms grow geometrically x
+#   factor over the joint stage;
+# - reprojection (recon.losses.reprojection): each person's centroid keeps its image position
+#   (both stages);
 # - human_scale_prior: a scale prior on people in the human stage;
-# - depth_prior: in the joint stage, sum_i ((log z_i - log z_i0) / sigma_i)^2, so the instance
-#   whose depth is least certain moves to fix an order or a collision: people sigma =
-#   people_sigma (a weak-perspective regressor's relative depth error), objects their
-#   category's relative size spread (a silhouette fixes size / depth, not either);
-# - iou_subset: the occluder subset whose fit has the best soft IoU with its own target wins,
-#   not the lowest L_occ-sil (which favours the plain mask: its eta ignores the hidden pixels,
-#   so it has less to fit); measured on synth-v2's tuning split (benchmarks/occlusion.py);
-# - occluder_order: in the joint stage, an object whose chosen subset removed people slides back
-#   along its viewing rays until it lies `margin` m behind them where they overlap (they were
-#   in front of it: it was seen through them); chosen on synth-v2's tune-occluded split.
+# - depth_prior (recon.losses.depth_prior): in the joint stage, sum_i ((log z_i - log z_i0) /
+#   sigma_i)^2: people sigma = people_sigma, objects their category's relative size spread;
+# - iou_subset (recon.optimize.subset_rule): the occluder subset whose fit has the best soft
+#   IoU with its own target wins, not the lowest L_occ-sil (benchmarks/occlusion.py);
+# - occluder_order (recon.optimize.occluder_order): an object whose chosen subset removed
+#   people slides back along its viewing rays until it lies `margin` m behind them.
+# The values below were chosen on the earlier re-implementation of the paper (synth-v1 and
+# synth-v2's tuning splits, figures in the comments); on the paper built on PHOSA's release
+# they are kept as they were, not re-tuned.
+# The 32-hypothesis, two-exemplar object fit ours used before is gone: PHOSA's 2000-rotation
+# search placed objects better (README: 0.81 m against 1.13-1.25 m on synth-v2's test split).
 defaults:
   - paper
   - _self_

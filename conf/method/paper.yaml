@@ -1,70 +1,52 @@
-# The seed paper's method as published (recon/losses, DESIGN.md section 1):
-#   stage 1  L_HHI = w_c L_H-collision + w_d L_H-depth + w_i L_H-interaction over each person's
-#            R, t, s (pose and shape fixed);
-#   stage 2  object 6-DoF from exemplars on occluder subsets with inpainting and L_occ-sil
-#            (masked L2 with eta + chamfer on mask edges, eq. 12);
-#   stage 3  L_joint = L_HOI + L_HHI over people's t, s and objects' R, t, s,
-#            L_HOI = collision + depth + interaction (coarse + fine) + L_occ-sil (no chamfer).
-# Inherited from PHOSA: the ordinal depth loss in PHOSA's form (a sum over pixels at a 640 px
-# image, over every overlapping pair, divided by the number of such pairs; recon.losses.
-# pairwise_ordinal_depth), its depth clamp 2, the intrinsic-scale prior on objects and people,
-# interaction partners by box overlap with PHOSA's per-class expansions.
-# Nothing else: no depth search, no per-pair depth normalisation, no collision ramp, no
-# reprojection anchor, no scale prior in the human stage, no depth prior (see `extras`, all
-# off).
+# The seed paper's method: PHOSA as released (phosa.yaml, every value there kept) plus the
+# paper's additions, on the same code path (DESIGN.md section 1):
+#   stage 1  L_HHI = L_H-collision + L_H-depth + L_H-interaction over each person's R, t, s
+#            (pose and shape fixed);
+#   stage 2  each object's pose and exemplar from its mask by PHOSA's pose search, on every
+#            inpainted occluder subset too, the lowest L_occ-sil winning (eq. 12: PHOSA's
+#            masked L2 with the no-occlusion indicator eta, plus its edge chamfer);
+#   stage 3  L_joint = L_HOI + L_HHI: PHOSA's joint loss with L_occ-sil (no chamfer) as its
+#            silhouette term, plus the collision and person-person terms; people's t and s.
+# Rule: where the paper says something, the paper; where it is silent, PHOSA's release.
 #
-# Choices the paper leaves open, with the values used here:
-# - loss weights (the paper gives none): depth terms 1 (PHOSA's default row), collision 10,
-#   H-interaction 0.01, HO-interaction 0.05 coarse / 0.2 fine, occ-sil 10, scale prior 0.1
-#   (on ((s - mean) / std)^2: people std 0.1, objects their category's prior std);
-# - iterations and step sizes: human stage 60 at lr 0.01, joint stage 150 at lr 0.01 (people)
-#   and 0.003 rad (object rotation); object fit: 32 rotation hypotheses per exemplar (upright
-#   yaws, on end, random), 30 coarse steps at 64 px, best 3 refined 40 steps at 128 px;
-# - exemplars per category 2; the edge (chamfer) weight 0.5 and EDT^0.5 as PHOSA;
-# - collision: SDF penetration summed over the other mesh's proxy vertices (Jiang et al.);
-# - the interaction test: 3D boxes grown by PHOSA's per-class expansion (coarse), 0.5 (fine).
+# | value | here | source |
+# |---|---|---|
+# | human stage on, R t s optimised | enabled, [rotation, translation, scale] | paper sec. 3.2 |
+# | human stage terms | h_collision, h_depth, h_interaction | paper eq. L_HHI |
+# | human stage schedule | 400 Adam steps at lr 1e-3 | PHOSA global_opt.py (joint stage's; the paper gives none) |
+# | human stage weights | the person row of the class table (collision, depth, inter) | PHOSA constants.py (DEFAULT_LOSS_WEIGHTS) |
+# | collision form | SDF penetration summed over the other mesh's proxy vertices | PHOSA paper (Jiang et al.'s loss); the release lists lw_collision, never computes it |
+# | depth form | PHOSA's ordinal depth: pixel sums / overlapping pairs, clamp 2 | PHOSA global_opt.py |
+# | person-person interaction | PHOSA's coarse form: box overlap + z gap, centroid MSE | ours: the paper names the term, gives no form; PHOSA's form for person pairs |
+# | person-person z gap | 0.5 m | ours: a body's depth (~0.3 m) plus the regressor's depth noise at 5 m (~6 %) |
+# | exemplars per category | 2 (the library's) | paper sec. 3.3 (exemplar chosen with the pose) |
+# | occluder subsets + inpainting | on; tau, max subsets, inpainter: the occlusion group | paper sec. 3.3 |
+# | subset rule | lowest L_occ-sil | paper sec. 3.3 |
+# | eta in the fit and the joint term | on | paper eq. 12 (equal to PHOSA's keep = target >= 0 on the plain mask) |
+# | edge (chamfer) term in the fit | 0.5 x EDT^0.5, 7x7 band | paper eq. 12 (a chamfer); weights PHOSA pose_optimization.py |
+# | pose search | 2000 uniform rotations, per-rotation box fit, 50 steps at 1e-3, off-screen x 1000 | PHOSA pose_optimization.py (the paper gives none) |
+# | joint terms | sil (L_occ-sil, no chamfer), depth, inter, inter_part, scale, scale_person + h/ho collision, h_interaction | paper eq. L_joint; PHOSA global_opt.py |
+# | joint weights | PHOSA's class table; ho_collision the object's lw_collision, h_collision the person row's | PHOSA constants.py |
+# | joint parameters | people t, s; objects R, t, s | paper sec. 3.4 |
+# | joint schedule | 400 Adam steps at lr 1e-3 | PHOSA global_opt.py |
+# | silhouette crop | 64 px, ratio to the kept pixels | PHOSA global_opt.py (ratio); 64 px: phosa.yaml |
+# | scale priors | (s - mean)^2 in PHOSA's units, class weights; means from the library | PHOSA global_opt.py; means: recon.objects.library |
+# | interaction test | 2D part boxes grown by the class expansion + z gap below the class threshold | PHOSA global_opt.py, constants.py |
+# | several classes in one image | each object its class row, person terms the image's class or default | ours: the release fits one class per image (phosa.yaml) |
+defaults:
+  - phosa
+  - _self_
+
 name: paper
 humans:
   enabled: true
-  iterations: 60
-  lr: 0.01
+  iterations: 400
+  lr: 1.0e-3
   optimise: [rotation, translation, scale]
-  weights:
-    collision: 10.0
-    depth: 1.0
-    interaction: 0.01
 objects:
   exemplars: 2
-  hypotheses: 32
-  iterations: 40
-  lr: 0.05
-  resolution: 128
-  inpainting: true
-  eta: true
-  edge_weight: 0.5
+  occluder_subsets: true
 joint:
-  enabled: true
-  iterations: 150
-  lr: 0.01
   optimise_humans: [translation, scale]
-  lr_rotation: 0.003
-  grip_exclusion: false
-  weights:
-    h_collision: 10.0
-    h_depth: 1.0
-    h_interaction: 0.01
-    ho_collision: 10.0
-    ho_depth: 1.0
-    ho_interaction: 0.05
-    ho_interaction_fine: 0.2
-    occ_sil: 10.0
-    scale_prior: 0.1
-extras:
-  depth_search: {enabled: false}
-  pair_depth: {enabled: false}
-  collision_ramp: {enabled: false}
-  reprojection: {enabled: false}
-  human_scale_prior: {enabled: false}
-  depth_prior: {enabled: false}
-  iou_subset: {enabled: false}
-  occluder_order: {enabled: false}
+  terms: {h_collision: true, ho_collision: true, h_interaction: true}
+  h_z_threshold: 0.5

@@ -130,7 +130,8 @@ PHOSA_IMAGE_SIZE = 640  # PHOSA's image long side: its pixel sums are counted at
 
 def pairwise_ordinal_depth(depth: Tensor, coverage: Tensor, masks: Tensor,
                            pair_mask: Tensor | None = None, pair_weight: Tensor | None = None,
-                           max_gap: float = 2.0, pixel_area: float = 1.0) -> Tensor:
+                           max_gap: float = 2.0, pixel_area: float = 1.0,
+                           reduction: Literal["phosa", "pair", "image"] = "phosa") -> Tensor:
     """PHOSA's ordinal depth loss over every ordered pair of instances; returns ().
 
     For each ordered pair (i, j), the pixels where i's mask is set and j's is not, both render
@@ -143,7 +144,15 @@ def pairwise_ordinal_depth(depth: Tensor, coverage: Tensor, masks: Tensor,
     depth: (N, H, W); coverage: (N, H, W) bool (S); masks: (N, H, W) bool (the observed
     visible masks); pair_mask: optional (N, N) bool, the pairs (i, j) that may be penalised —
     self-pairs then count only for instances in an allowed pair; pair_weight: optional (N, N).
+
+    ``reduction``: "phosa" as above; "pair" (ours' pair_depth extra) each ordered pair's pixel
+    sum divided by the pair's contested pixels (observed as either, both render: the pixels
+    E-depth counts), summed over pairs, so a small overlap pulls as hard as a large one and
+    the value does not depend on the resolution; "image" the pixel sum over the image's
+    pixel count (the mean over the image). ``pixel_area`` applies to "phosa" only.
     """
+    if reduction not in ("phosa", "pair", "image"):
+        raise input_error(None, "reduction", reduction, "'phosa', 'pair' or 'image'")
     check_shape("depth", depth, (None, None, None))
     n, h, w = depth.shape
     check_shape("coverage", coverage, (n, h, w), floating=False)
@@ -171,8 +180,15 @@ def pairwise_ordinal_depth(depth: Tensor, coverage: Tensor, masks: Tensor,
     if num_pairs == 0 or not bool(wrong.any()):
         return empty_zero(depth)
     gap = (depth[:, None] - depth[None]).clamp(0.0, max_gap)  # (N, N, H, W)
-    cost = torch.where(wrong, F.softplus(gap), torch.zeros_like(gap)).sum((2, 3)) * pixel_area
+    cost = torch.where(wrong, F.softplus(gap), torch.zeros_like(gap)).sum((2, 3))  # (N, N)
     if pair_weight is not None:
         check_shape("pair_weight", pair_weight, (n, n))
         cost = cost * pair_weight.to(depth.dtype)
-    return cost.sum() / num_pairs
+    if reduction == "image":
+        return cost.sum() / (h * w)
+    if reduction == "pair":
+        with torch.no_grad():
+            either = (masks[:, None] | masks[None]) & coverage[:, None] & coverage[None]
+            contested = either.sum((2, 3)).clamp(min=1).to(depth.dtype)  # (N, N)
+        return (cost / contested).sum()
+    return cost.sum() * pixel_area / num_pairs

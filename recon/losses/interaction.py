@@ -1,147 +1,105 @@
-"""Interaction losses: pull interacting instances (coarse) and parts (fine) together.
+"""Interaction: PHOSA's test of which instances interact and its loss, the one form every
+method uses (coarse person-object, fine part-part, and the paper's person-person pairs).
 
-    L = sum over candidate pairs (a, b) of mu(a, b) * ||C(a) - C(b)||_2
+A test decides pairs on every call, without gradient, from 2D boxes of projected vertices
+grown about their centre by ``1 + expansion`` and from the gap between the sets' z ranges
+(0 when they overlap):
 
-with C the centroid of a vertex set (a whole mesh for the coarse term, a body part or an object
-part for the fine term) and mu in {0, 1} decided on every call without gradient by an
-interaction test: ``BoxOverlap3D`` (the default: the two sets' axis-aligned 3D boxes, each grown
-about its centre by ``1 + expansion``, intersect) or ``BoxOverlap2DZGap`` (PHOSA: the projected
-2D boxes, grown alike, intersect and the gap between the sets' z ranges is below a threshold).
-The sum is not divided by the number of pairs, so that a pair that stops interacting does not
-raise the others' weight. ``eps`` inside the square root keeps the norm differentiable when the
-centroids coincide.
+- coarse (PHOSA): each person takes the object whose grown box has the largest summed IoU
+  with the person's grown part boxes (the class's interacting parts), if that sum is > 0 and
+  their z gap is below the class's threshold;
+- fine (PHOSA): an (object part, body part) pair interacts when their grown boxes overlap
+  (closed intervals) and their z gap is below the threshold;
+- person-person (the paper's L_H-interaction, in PHOSA's coarse form): two people whose
+  boxes overlap and whose z gap is below a threshold.
+
+The loss of an interacting pair is PHOSA's: the mean over x, y, z of the squared difference
+of the two vertex sets' centroids (``centroid_mse``); a stage averages it over pairs.
 """
 
 from __future__ import annotations
 
-import operator
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import torch
 from torch import Tensor
 
-from recon.errors import input_error
-from recon.losses._checks import check_shape, empty_zero
+from recon.losses._checks import check_shape
 
 
-@dataclass(frozen=True)
-class BoxOverlap3D:
-    """mu = 1 when the 3D boxes of the two vertex sets, grown by ``1 + expansion``, intersect."""
-
-    expansion: float = 0.0
-
-    def __call__(self, a: Tensor, b: Tensor) -> bool:
-        with torch.no_grad():
-            (lo_a, hi_a), (lo_b, hi_b) = _grown(a, self.expansion), _grown(b, self.expansion)
-            return bool(((lo_a <= hi_b) & (lo_b <= hi_a)).all())
+def centroid_mse(a: Tensor, b: Tensor) -> Tensor:
+    """() mean over x, y, z of (mean(a) - mean(b))^2 for vertex sets (Va, 3), (Vb, 3)."""
+    return ((a.mean(0) - b.mean(0)) ** 2).mean()
 
 
-@dataclass(frozen=True)
-class BoxOverlap2DZGap:
-    """PHOSA's test: the image boxes of the projected sets (pinhole ``K`` (3, 3), camera frame,
-    z forward), grown by ``1 + expansion``, intersect, and the gap between the z ranges
-    [min z, max z] of the sets (0 when they overlap) is below ``z_threshold``."""
-
-    K: Tensor  # (3, 3)
-    expansion: float = 0.0
-    z_threshold: float = float("inf")
-
-    def __post_init__(self) -> None:
-        check_shape("K", self.K, (3, 3))
-
-    def __call__(self, a: Tensor, b: Tensor) -> bool:
-        with torch.no_grad():
-            ua, ub = _project(a, self.K), _project(b, self.K)
-            (lo_a, hi_a), (lo_b, hi_b) = _grown(ua, self.expansion), _grown(ub, self.expansion)
-            if not bool(((lo_a <= hi_b) & (lo_b <= hi_a)).all()):
-                return False
-            za, zb = a[:, 2], b[:, 2]
-            gap = torch.clamp(torch.maximum(za.min() - zb.max(), zb.min() - za.max()), min=0)
-            return bool(gap < self.z_threshold)
+def image_box(points: Tensor, K: Tensor, expansion: float = 0.0) -> Tensor:
+    """(4,) x0, y0, x1, y1 of camera-frame points (V, 3) projected by K (3, 3), grown about its
+    centre by 1 + expansion. No gradient."""
+    check_shape("points", points, (None, 3))
+    with torch.no_grad():
+        uvw = points @ K.to(points.dtype).T
+        uv = uvw[:, :2] / uvw[:, 2:].clamp(min=1e-9)
+        lo, hi = uv.amin(0), uv.amax(0)
+        centre, half = (lo + hi) / 2, (hi - lo) / 2 * (1 + expansion)
+        return torch.cat([centre - half, centre + half])
 
 
-@dataclass(frozen=True)
-class PartPair:
-    """A body part <-> object part pair for the fine term: vertex ids into instance a's and
-    instance b's vertex tensors."""
-
-    a: int
-    a_ids: Tensor  # (Ka,) long
-    b: int
-    b_ids: Tensor  # (Kb,) long
+def box_iou(a: Sequence[float] | Tensor, b: Sequence[float] | Tensor) -> float:
+    """IoU of two (x0, y0, x1, y1) boxes; 0 when either is empty."""
+    ix = max(0.0, float(min(a[2], b[2]) - max(a[0], b[0])))
+    iy = max(0.0, float(min(a[3], b[3]) - max(a[1], b[1])))
+    inter = ix * iy
+    union = float((a[2] - a[0]) * (a[3] - a[1]) + (b[2] - b[0]) * (b[3] - b[1])) - inter
+    return inter / union if union > 0 else 0.0
 
 
-def centroid_distance(a: Tensor, b: Tensor, eps: float = 1e-12) -> Tensor:
-    """||mean(a) - mean(b)||_2 of vertex sets (Va, 3), (Vb, 3); ()."""
-    d = a.mean(0) - b.mean(0)
-    return torch.sqrt((d * d).sum() + eps)
+def boxes_touch(a: Tensor, b: Tensor) -> bool:
+    """Closed-interval overlap of two (4,) boxes."""
+    return bool(a[0] <= b[2] and b[0] <= a[2] and a[1] <= b[3] and b[1] <= a[3])
 
 
-def coarse_interaction(vertices: Sequence[Tensor], pairs: Sequence[tuple[int, int]],
-                       test: BoxOverlap3D | BoxOverlap2DZGap = BoxOverlap3D(),
-                       eps: float = 1e-12) -> Tensor:
-    """Sum of mu(a, b) * ||C(a) - C(b)|| over the candidate pairs; ().
+def z_gap(a: Tensor, b: Tensor) -> float:
+    """Gap between the z ranges of (Va, 3) and (Vb, 3); 0 when they overlap."""
+    with torch.no_grad():
+        za, zb = a[:, 2], b[:, 2]
+        return float(torch.clamp(torch.maximum(za.min() - zb.max(), zb.min() - za.max()), min=0))
 
-    vertices: instance vertex tensors (V_k, 3), world (camera) frame; pairs: (a, b) indices.
+
+def coarse_partners(people: Sequence[Tensor], person_parts: Sequence[dict[str, Tensor]],
+                    objects: Sequence[Tensor], body_parts: Sequence[Sequence[str]],
+                    expansion: Sequence[float], z_threshold: Sequence[float], K: Tensor
+                    ) -> list[tuple[int, int]]:
+    """PHOSA's coarse pairs (person index, object index), at most one object per person.
+
+    people: (V_p, 3) vertices; person_parts: per person {part: (K, 3) vertices}; objects:
+    (V_o, 3); body_parts / expansion / z_threshold: per object, its class's person parts, box
+    expansion and z gap threshold; K: (3, 3) full-image intrinsics.
     """
-    _check_vertices(vertices)
-    sets = []
-    for k, (a, b) in enumerate(pairs):
-        _check_index(f"pairs[{k}]", (a, b), len(vertices))
-        sets.append((vertices[a], vertices[b]))
-    return _sum(sets, test, eps, vertices)
+    pairs = []
+    obj_boxes = [image_box(v, K, e) for v, e in zip(objects, expansion, strict=True)]
+    for p, (verts, parts) in enumerate(zip(people, person_parts, strict=True)):
+        best, best_iou = -1, 0.0
+        for o, box in enumerate(obj_boxes):
+            iou = sum(box_iou(box, image_box(parts[name], K, expansion[o]))
+                      for name in body_parts[o] if name in parts and len(parts[name]))
+            if iou > best_iou:
+                best, best_iou = o, iou
+        if best >= 0 and z_gap(verts, objects[best]) < z_threshold[best]:
+            pairs.append((p, best))
+    return pairs
 
 
-def fine_interaction(vertices: Sequence[Tensor], part_pairs: Sequence[PartPair],
-                     test: BoxOverlap3D | BoxOverlap2DZGap = BoxOverlap3D(),
-                     eps: float = 1e-12) -> Tensor:
-    """Sum of mu * ||C(part a) - C(part b)|| over body-part <-> object-part pairs, mu decided on
-    the parts' own vertices; ()."""
-    _check_vertices(vertices)
-    sets = []
-    for k, pp in enumerate(part_pairs):
-        _check_index(f"part_pairs[{k}]", (pp.a, pp.b), len(vertices))
-        for side, inst, ids in (("a_ids", pp.a, pp.a_ids), ("b_ids", pp.b, pp.b_ids)):
-            n = len(vertices[inst])
-            if (not isinstance(ids, Tensor) or ids.ndim != 1 or ids.numel() == 0
-                    or ids.is_floating_point() or ids.min() < 0 or ids.max() >= n):
-                raise input_error(None, f"part_pairs[{k}].{side}", ids,
-                                  f"a non-empty 1-D integer tensor of vertex ids in [0, {n})")
-        sets.append((vertices[pp.a][pp.a_ids], vertices[pp.b][pp.b_ids]))
-    return _sum(sets, test, eps, vertices)
+def part_pair_interacts(a: Tensor, b: Tensor, expansion: float, z_threshold: float,
+                        K: Tensor) -> bool:
+    """The fine test for an object part (Ka, 3) and a body part (Kb, 3)."""
+    return (boxes_touch(image_box(a, K, expansion), image_box(b, K, expansion))
+            and z_gap(a, b) < z_threshold)
 
 
-def _sum(sets: list[tuple[Tensor, Tensor]], test, eps: float,
-         vertices: Sequence[Tensor]) -> Tensor:
-    terms = [centroid_distance(a, b, eps) for a, b in sets if test(a, b)]
-    return torch.stack(terms).sum() if terms else empty_zero(*vertices)
-
-
-def _grown(x: Tensor, expansion: float) -> tuple[Tensor, Tensor]:
-    lo, hi = x.amin(0), x.amax(0)
-    centre, half = (lo + hi) / 2, (hi - lo) / 2 * (1 + expansion)
-    return centre - half, centre + half
-
-
-def _project(x: Tensor, K: Tensor) -> Tensor:
-    uvw = x @ K.to(x.dtype).T  # (V, 3)
-    return uvw[:, :2] / uvw[:, 2:].clamp(min=1e-9)
-
-
-def _check_vertices(vertices: Sequence[Tensor]) -> None:
-    if len(vertices) == 0:
-        raise input_error(None, "vertices", "an empty list", "at least one vertex tensor")
-    for k, v in enumerate(vertices):
-        check_shape(f"vertices[{k}]", v, (None, 3))
-        if len(v) == 0:
-            raise input_error(None, f"vertices[{k}]", "0 vertices", "at least one vertex")
-
-
-def _check_index(name: str, pair: tuple[int, int], n: int) -> None:
-    try:
-        a, b = (operator.index(i) for i in pair)
-    except (TypeError, ValueError):
-        a = b = -1
-    if not (0 <= a < n and 0 <= b < n and a != b):
-        raise input_error(None, name, pair, f"two different instance indices in [0, {n})")
+def person_partners(people: Sequence[Tensor], z_threshold: float, K: Tensor
+                    ) -> list[tuple[int, int]]:
+    """Person-person pairs (a < b) whose image boxes overlap (IoU > 0) and whose z gap is
+    below ``z_threshold``; people: (V_k, 3) camera-frame vertices."""
+    boxes = [image_box(v, K) for v in people]
+    return [(a, b) for a in range(len(people)) for b in range(a + 1, len(people))
+            if box_iou(boxes[a], boxes[b]) > 0 and z_gap(people[a], people[b]) < z_threshold]

@@ -10,11 +10,14 @@ from recon.losses._checks import check_shape, empty_zero
 
 
 def scale_prior(scale: Tensor, mean: Tensor | float = 1.0,
-                std: Tensor | float | None = None) -> Tensor:
-    """sum_k ((s_k - mean_k) / std_k)^2; ().
+                std: Tensor | float | None = None, weight: Tensor | float | None = None
+                ) -> Tensor:
+    """sum_k w_k ((s_k - mean_k) / std_k)^2; ().
 
     scale: (N,) per-instance scales; mean: (N,) or a number (objects: the category's mean
-    intrinsic scale; people: 1); std: (N,), a number, or None (no normalisation).
+    intrinsic scale; people: 1); std: (N,), a number, or None (no normalisation); weight:
+    (N,), a number or None (1). PHOSA's form is std None with its class weights, s in its
+    units (half the object's size in metres, ``recon.optimize.joint``).
     """
     check_shape("scale", scale, (None,))
     mean = _broadcast("mean", mean, scale)
@@ -26,6 +29,8 @@ def scale_prior(scale: Tensor, mean: Tensor | float = 1.0,
         d = d / std
     if scale.numel() == 0:
         return empty_zero(scale)
+    if weight is not None:
+        return (_broadcast("weight", weight, scale) * d * d).sum()
     return (d * d).sum()
 
 

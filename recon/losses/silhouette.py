@@ -11,12 +11,15 @@ the distance, in pixels, from each pixel to the target's own band (``edge_map``)
 chamfer from the rendered edge to the target edge, 0 at a perfect fit, optionally raised to a
 power (PHOSA: 0.5); see ``edge_distance_transform``.
 
-Normalisation: both terms are means over the H * W pixels of each item, so a weight keeps its
-meaning when the crop resolution changes (the edge term exactly so at power 1 with k scaled
-alike). Items are summed over the batch (``reduction="sum"``) or returned per item ("none", to
-pick the best of a batch of hypotheses). The total is L_mask + edge_weight * L_edge; passing
-``edge_dt=None`` drops the edge term (joint stage). The plain masked L2 of the no_occ_sil
-ablation is ``visible=None`` (eta = 1) with ``edge_dt=None``.
+Normalisation (``normalise``), one form for each user: "pixels" the mean over the H * W
+pixels of each item (a weight keeps its meaning when the crop resolution changes); "keep" a
+ratio to the kept pixels (PHOSA's joint stage); "sum" a pixel sum times the area one rendered
+pixel stands for at a reference crop (PHOSA's pose search, counted at its 256-px crop).
+PHOSA's target convention (1 object, 0 background, -1 other instances) is M = [T > 0] with
+keep = [T >= 0]: the no-occlusion indicator eta of the plain detected mask (``phosa_target``).
+``occlusion_aware_silhouette`` gives both terms as per-pixel means, summed over the batch
+(``reduction="sum"``) or per item ("none"); ``edge_dt=None`` drops the edge term; the plain
+masked L2 of the no_occ_sil ablation is ``visible=None`` (eta = 1) with ``edge_dt=None``.
 """
 
 from __future__ import annotations
@@ -77,31 +80,76 @@ def edge_distance_transform(mask: np.ndarray, kernel: int = 7, power: float = 1.
     return torch.as_tensor(dt, dtype=dtype, device=device)
 
 
+Normalise = Literal["pixels", "keep", "sum"]
+
+
+def silhouette_l2(silhouette: Tensor, target: Tensor, keep: Tensor | None = None,
+                  normalise: Normalise = "pixels", pixel_area: float = 1.0) -> Tensor:
+    """(B,) the masked L2 sum_p (keep * S - M)^2 of each item, normalised by ``normalise``:
+    "pixels" the mean over H * W; "keep" divided by sum_p keep (PHOSA's joint stage);
+    "sum" the plain sum times ``pixel_area`` (PHOSA's pose search: the area one rendered
+    pixel stands for at its crop size).
+
+    silhouette: (B, H, W) soft silhouettes; target: (B, H, W) M (float or bool); keep:
+    (B, H, W) eta, the pixels that count (float or bool; None = all).
+    """
+    check_shape("silhouette", silhouette, (None, None, None))
+    shape = tuple(silhouette.shape)
+    m = _as_float("target", target, shape, silhouette)
+    k = None if keep is None else _as_float("keep", keep, shape, silhouette)
+    s = silhouette if k is None else k * silhouette  # (B, H, W)
+    sq = ((s - m) ** 2).sum((1, 2))  # (B,)
+    return _normalised(sq, k, silhouette, normalise, pixel_area)
+
+
+def edge_chamfer(silhouette: Tensor, edge_dt: Tensor, keep: Tensor | None = None,
+                 kernel: int = 7, normalise: Normalise = "pixels", pixel_area: float = 1.0
+                 ) -> Tensor:
+    """(B,) the one-way edge chamfer sum_p E(keep * S)(p) * DT_M(p), E(X) = maxpool_k(X) - X,
+    normalised as ``silhouette_l2`` ("pixels" or "sum"). edge_dt: (H, W) or (B, H, W)."""
+    check_shape("silhouette", silhouette, (None, None, None))
+    _check_kernel(kernel)
+    shape = tuple(silhouette.shape)
+    k = None if keep is None else _as_float("keep", keep, shape, silhouette)
+    dt = edge_dt.to(silhouette.dtype)
+    if dt.ndim == 2:
+        dt = dt.expand(shape)
+    dt = _as_float("edge_dt", dt, shape, silhouette)
+    s = silhouette if k is None else k * silhouette
+    band = F.max_pool2d(s[:, None], kernel, stride=1, padding=kernel // 2)[:, 0] - s
+    return _normalised((band * dt).sum((1, 2)), None, silhouette, normalise, pixel_area)
+
+
+def _normalised(total: Tensor, keep: Tensor | None, like: Tensor, normalise: str,
+                pixel_area: float) -> Tensor:
+    if normalise == "pixels":
+        return total / max(like.shape[1] * like.shape[2], 1)
+    if normalise == "keep":
+        kept = (torch.ones_like(like) if keep is None else keep).sum((1, 2))
+        return total / kept.clamp(min=1.0)
+    if normalise == "sum":
+        return total * pixel_area
+    raise input_error(None, "normalise", normalise, "'pixels', 'keep' or 'sum'")
+
+
 def occlusion_aware_silhouette(silhouette: Tensor, target: Tensor, visible: Tensor | None = None,
                                edge_dt: Tensor | None = None, kernel: int = 7,
                                reduction: Literal["sum", "none"] = "sum") -> SilhouetteTerms:
-    """The mask and edge terms above.
+    """The mask and edge terms above, as means over each item's pixels
+    (``silhouette_l2`` and ``edge_chamfer`` with normalise="pixels").
 
     silhouette: (B, H, W) soft silhouettes in [0, 1]; target: (B, H, W) masks (float or bool);
     visible: (B, H, W) eta (float or bool; None = 1); edge_dt: (B, H, W) DT of each target's edge
     (None drops the edge term); kernel: odd max-pool size.
     """
     check_shape("silhouette", silhouette, (None, None, None))
-    shape = tuple(silhouette.shape)
-    target = _as_float("target", target, shape, silhouette)
-    eta = None if visible is None else _as_float("visible", visible, shape, silhouette)
     if reduction not in ("sum", "none"):
         raise input_error(None, "reduction", reduction, "'sum' or 'none'")
     _check_kernel(kernel)
-    dt = None if edge_dt is None else _as_float("edge_dt", edge_dt, shape, silhouette)
-    none = silhouette[:, :0, :0].sum((1, 2))  # (B,) exact zeros that keep the graph
-    mask = edge = none
-    if silhouette.numel():
-        s = silhouette if eta is None else eta * silhouette  # (B, H, W)
-        mask = ((s - target) ** 2).mean((1, 2))  # (B,)
-        if dt is not None:
-            band = F.max_pool2d(s[:, None], kernel, stride=1, padding=kernel // 2)[:, 0] - s
-            edge = (band * dt).mean((1, 2))  # (B,)
+    if edge_dt is not None:
+        _as_float("edge_dt", edge_dt, tuple(silhouette.shape), silhouette)
+    mask = silhouette_l2(silhouette, target, visible)
+    edge = mask * 0.0 if edge_dt is None else edge_chamfer(silhouette, edge_dt, visible, kernel)
     if reduction == "sum":
         return SilhouetteTerms(mask.sum(), edge.sum())
     return SilhouetteTerms(mask, edge)
@@ -135,6 +183,11 @@ def offscreen_penalty(points: Tensor, K: Tensor, width: int, height: int, far: f
     depth = (F.relu(near - z) + F.relu(z - far)).sum(-1)
     out = side + depth  # (B,)
     return out.sum() if reduction == "sum" else out
+
+
+def phosa_target(target: Tensor) -> tuple[Tensor, Tensor]:
+    """PHOSA's target T in {-1, 0, 1} as (M, keep) = ([T > 0], [T >= 0]), floats like T."""
+    return (target > 0).to(target.dtype), (target >= 0).to(target.dtype)
 
 
 def _as_float(name: str, x: Tensor, shape: tuple[int, ...], like: Tensor) -> Tensor:

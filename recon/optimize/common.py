@@ -29,6 +29,8 @@ class StageRecord:
     seconds: float = 0.0
     history: dict[str, list[float]] = field(default_factory=dict)
     meta: dict = field(default_factory=dict)  # e.g. {"cached": True} when reused from the cache
+    # peak memory while the stage ran, MiB (``recon.optimize.peak_memory``); not cached
+    peak_mb: float | None = None
 
     def add(self, terms: dict[str, float]) -> None:
         for key, value in terms.items():

@@ -93,11 +93,15 @@ class Placed:
                       self.uvl.detach().clone(), self.log_s.detach().clone(), self.intrinsics)
 
     @staticmethod
+    def project(t: Tensor, intrinsics: tuple[float, float, float]) -> Tensor:
+        """(3,) uvl of a translation t (3,): the one conversion translation -> (u, v, log z)."""
+        f, cx, cy = intrinsics
+        return torch.stack([f * t[0] / t[2] + cx, f * t[1] / t[2] + cy, torch.log(t[2])])
+
+    @staticmethod
     def from_translation(R0: Tensor, t: Tensor, log_s: Tensor,
                          intrinsics: tuple[float, float, float]) -> Placed:
-        f, cx, cy = intrinsics
-        uvl = torch.stack([f * t[0] / t[2] + cx, f * t[1] / t[2] + cy, torch.log(t[2])])
-        return Placed(R0, torch.zeros_like(t), uvl, log_s, intrinsics)
+        return Placed(R0, torch.zeros_like(t), Placed.project(t, intrinsics), log_s, intrinsics)
 
 
 @dataclass
@@ -121,6 +125,7 @@ class ObjectFit:
     loss: float = float("nan")
     # ids of the people among the removed occluders: in front of the object where they overlap
     occluders: tuple[str, ...] = ()
+    extent: float = 2.0  # longest dimension of the exemplar at scale 1 (m): PHOSA's units
 
     def world(self) -> Tensor:
         return self.pose.apply(self.vertices)

@@ -1,0 +1,290 @@
+"""The loss of the human and joint stages: one named function whose terms a reader can list.
+
+    L = sil + depth + inter + inter_part + scale + scale_person          (PHOSA's joint loss)
+        + h_collision + ho_collision + h_interaction                      (the paper's terms)
+        + depth_prior + reprojection                                      (ours' extras)
+
+Each term comes out already times its weight: PHOSA's class rows (``LossSettings.rows``: an
+object's terms its class's row, an object-object depth pair the mean of the two rows,
+person-only terms the image's class row when it has exactly one object class, else
+``default``); ho_collision the object's row's collision, h_collision and h_interaction the
+person row's collision and inter. A term not in ``LossSettings.terms`` is not computed.
+
+- sil: per object, ``silhouette_l2`` of its render in a crop against the target it was
+  fitted to, keeping eta's pixels (PHOSA: the detected mask, other instances ignored; the
+  paper: L_occ-sil without the chamfer), a ratio to the kept pixels; mean over objects;
+- depth: ``pairwise_ordinal_depth`` over every instance, people included, counted at PHOSA's
+  640 px image (or ours' pair_depth reduction);
+- inter / inter_part / h_interaction: pairs by PHOSA's tests (``recon.losses.interaction``),
+  decided every call without gradient; the centroids' MSE, mean over pairs;
+- scale: sum over objects of (s - mean)^2 in PHOSA's units (half the object's size in
+  metres); scale_person: sum over people of (s - 1)^2;
+- h_collision / ho_collision: SDF penetration (``recon.losses.collision``) between people /
+  between people and objects whose boxes overlap;
+- depth_prior / reprojection: ``recon.losses.depth_prior`` / ``recon.losses.reprojection``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import torch
+from torch import Tensor
+
+from recon.categories import CATEGORIES
+from recon.losses import (
+    PHOSA_IMAGE_SIZE,
+    PlacedGrid,
+    boxes_overlap,
+    centroid_mse,
+    coarse_partners,
+    depth_prior,
+    kind_pair_mask,
+    pair_collision,
+    pairwise_ordinal_depth,
+    part_pair_interacts,
+    person_partners,
+    reprojection,
+    scene_collision,
+    silhouette_l2,
+)
+from recon.optimize.common import observed_map, resample_mask, square_crop
+from recon.optimize.state import ObjectFit, Person
+from recon.render import RenderSettings, render_meshes
+from recon.scene import Camera, mask_bbox
+
+TERMS = ("sil", "depth", "inter", "inter_part", "scale", "scale_person", "h_collision",
+         "ho_collision", "h_interaction", "depth_prior", "reprojection")
+COLLISION_TERMS = ("h_collision", "ho_collision")
+
+
+@dataclass(frozen=True)
+class LossSettings:
+    terms: frozenset[str]  # the terms computed (TERMS)
+    rows: dict[str, dict[str, float]]  # PHOSA's class table: class (or "default") -> weights
+    z_threshold: dict[str, float]  # person-object interaction z gap per class (m)
+    h_z_threshold: float  # person-person interaction z gap (m)
+    max_gap: float  # depth difference clamp
+    resolution: int  # long side of the depth render
+    silhouette_resolution: int
+    crop_expansion: float
+    use_eta: bool
+    depth_reduction: str = "phosa"  # phosa | pair | image (pairwise_ordinal_depth)
+    # ours' pair_depth: (person-person, the rest) depth weights instead of the class rows
+    depth_weights: tuple[float, float] | None = None
+    person_scale_weight: float | None = None  # instead of the person row's scale_person
+    depth_prior: float = 0.0  # weight (ours' depth_prior)
+    people_depth_sigma: float = 0.3
+    reprojection: float = 0.0  # weight (ours' reprojection)
+
+    def row(self, category: str) -> dict[str, float]:
+        return self.rows.get(category, self.rows["default"])
+
+
+@dataclass
+class Pose:
+    """world = s * R @ v + T for an instance's own-frame vertices v."""
+
+    R: Tensor  # (3, 3)
+    T: Tensor  # (3,)
+    s: Tensor  # ()
+
+
+def person_pose(p: Person, scale: Tensor | None = None, shift: Tensor | None = None) -> Pose:
+    """A person's pose, times an extra intrinsic scale about the camera centre (PHOSA's) and
+    with an extra translation (both optional)."""
+    R, T, s = p.similarity()
+    if shift is not None:
+        T = T + s * shift
+    if scale is not None:
+        T, s = scale * T, scale * s
+    return Pose(R, T, s)
+
+
+def object_pose(o: ObjectFit) -> Pose:
+    return Pose(o.pose.rotation(), o.pose.translation(), torch.exp(o.pose.log_s))
+
+
+def depth_pair_weights(kinds: list[str], rows: list[dict[str, float]]) -> Tensor:
+    """(N, N) depth weight per ordered pair: a pair with one object takes the object's row,
+    two objects the mean of their rows, two people the person row (``rows`` per instance)."""
+    n = len(kinds)
+    w = torch.zeros(n, n)
+    for i in range(n):
+        for j in range(n):
+            objs = [rows[k]["depth"] for k in (i, j) if kinds[k] == "object"]
+            w[i, j] = sum(objs) / len(objs) if objs else rows[i]["depth"]
+    return w
+
+
+class JointEvidence:
+    """What the image says, fixed over a stage: masks at the loss resolution, each object's
+    silhouette crop and target, the class rows and the depth pair weights."""
+
+    def __init__(self, people: list[Person], objects: list[ObjectFit], person_grids,
+                 object_grids, camera: Camera, settings: LossSettings, device):
+        from recon.optimize.common import loss_camera
+
+        self.people, self.objects = people, objects
+        self.person_grids, self.object_grids = person_grids, object_grids
+        self.camera, self.settings = camera, settings
+        self.kinds = ["human"] * len(people) + ["object"] * len(objects)
+        classes = {o.category for o in objects}
+        self.person_row = settings.row(classes.pop()) if len(classes) == 1 else \
+            settings.rows["default"]
+        self.rows = [settings.row(o.category) for o in objects]
+        self.cam = loss_camera(camera, settings.resolution)
+        self.area = (PHOSA_IMAGE_SIZE / max(self.cam.width, self.cam.height)) ** 2
+        observed = observed_map([p.mask for p in people] + [o.visible_mask for o in objects],
+                                self.cam, device)
+        self.masks = observed[None] == torch.arange(len(self.kinds), device=device)[:, None, None]
+        if settings.depth_weights is not None:
+            hh, rest = settings.depth_weights
+            mask = kind_pair_mask(self.kinds, "human", "human") if len(self.kinds) else None
+            self.pair_weight = torch.full((len(self.kinds),) * 2, rest, device=device)
+            if mask is not None:
+                self.pair_weight[mask.to(device)] = hh
+        else:
+            self.pair_weight = depth_pair_weights(
+                self.kinds, [self.person_row] * len(people) + self.rows).to(device)
+        self.crops = [self._crop(o, device) for o in objects]
+        self.K = torch.as_tensor(camera.K, dtype=torch.float32, device=device)
+        with torch.no_grad():
+            self.reference = torch.stack([p.world("proxy").mean(0) for p in people]) \
+                if people else None
+            self.log_z0 = None
+        self.sigma = torch.tensor([settings.people_depth_sigma] * len(people)
+                                  + [o.scale_std / o.scale_mean for o in objects],
+                                  device=device)
+
+    def _crop(self, o: ObjectFit, device) -> tuple[Camera, Tensor, Tensor | None]:
+        boxes = [b for b in (mask_bbox(o.target), mask_bbox(o.visible_mask)) if b]
+        crop = square_crop(boxes, self.settings.crop_expansion, self.camera,
+                           self.settings.silhouette_resolution)
+        m = resample_mask(o.target, crop, self.camera)
+        keep = None
+        if self.settings.use_eta:
+            keep = torch.as_tensor(resample_mask(o.eta, crop, self.camera) | m,
+                                   dtype=torch.float32, device=device)
+        return crop, torch.as_tensor(m, dtype=torch.float32, device=device), keep
+
+
+def _worlds(ev: JointEvidence, people: list[Pose], objects: list[Pose]):
+    full = [q.s * p.body_full @ q.R.T + q.T for p, q in zip(ev.people, people, strict=True)]
+    proxy = [q.s * p.body_proxy @ q.R.T + q.T for p, q in zip(ev.people, people, strict=True)]
+    objs = [q.s * o.vertices @ q.R.T + q.T for o, q in zip(ev.objects, objects, strict=True)]
+    return full, proxy, objs
+
+
+def log_depths(ev: JointEvidence, people: list[Pose], objects: list[Pose]) -> Tensor:
+    """(N,) log depth of each person's proxy centroid and each object's translation."""
+    _, proxy, _ = _worlds(ev, people, objects)
+    z = [torch.log(v[:, 2].mean()) for v in proxy] + [torch.log(q.T[2]) for q in objects]
+    return torch.stack(z)
+
+
+def joint_loss(ev: JointEvidence, people: list[Pose], objects: list[Pose]
+               ) -> dict[str, Tensor]:
+    """The weighted terms of L for the instances at ``people`` / ``objects`` poses."""
+    st, on = ev.settings, ev.settings.terms
+    full, proxy, objs = _worlds(ev, people, objects)
+    anchor = (proxy + objs)[0] if (proxy or objs) else None
+    zero = anchor.sum() * 0.0
+    terms: dict[str, Tensor] = {}
+    if objects and "sil" in on:
+        sil = []
+        for k, (w, o) in enumerate(zip(objs, ev.objects, strict=True)):
+            crop, target, keep = ev.crops[k]
+            s = render_meshes([w], o.faces, crop, settings=RenderSettings(),
+                              with_depth=False).silhouette
+            sil.append(ev.rows[k]["sil"] * silhouette_l2(
+                s, target[None], None if keep is None else keep[None], normalise="keep")[0])
+        terms["sil"] = torch.stack(sil).mean()
+    if objects and "scale" in on:
+        half = torch.tensor([o.extent / 2 for o in ev.objects], device=zero.device)
+        mean = torch.tensor([o.scale_mean for o in ev.objects], device=zero.device)
+        w = torch.tensor([r["scale"] for r in ev.rows], device=zero.device)
+        s = torch.stack([q.s for q in objects])
+        terms["scale"] = (w * (half * (s - mean)) ** 2).sum()
+    if people and "scale_person" in on:
+        w = st.person_scale_weight if st.person_scale_weight is not None else \
+            ev.person_row["scale_person"]
+        terms["scale_person"] = w * ((torch.stack([q.s for q in people]) - 1.0) ** 2).sum()
+    if "depth" in on and len(ev.kinds) > 1 and bool((ev.pair_weight > 0).any()):
+        faces = [p.faces for p in ev.people] + [o.faces for o in ev.objects]
+        out = render_meshes(full + objs, faces, ev.cam, settings=RenderSettings(),
+                            with_depth=True)
+        terms["depth"] = pairwise_ordinal_depth(out.depth, out.coverage, ev.masks, None,
+                                                ev.pair_weight, st.max_gap, ev.area,
+                                                reduction=st.depth_reduction)
+    if people and objects and ("inter" in on or "inter_part" in on):
+        inter, fine = _interaction(ev, proxy, objs)
+        if "inter" in on:
+            terms["inter"] = torch.stack(inter).mean() if inter else zero
+        if "inter_part" in on:
+            terms["inter_part"] = torch.stack(fine).mean() if fine else zero
+    if len(people) > 1 and "h_interaction" in on:
+        pairs = person_partners(proxy, st.h_z_threshold, ev.K)
+        terms["h_interaction"] = ev.person_row["inter"] * torch.stack(
+            [centroid_mse(proxy[a], proxy[b]) for a, b in pairs]).mean() if pairs else zero
+    if "h_collision" in on or "ho_collision" in on:
+        terms.update(_collision(ev, people, objects, proxy, objs, zero))
+    if st.depth_prior > 0 and "depth_prior" in on and ev.log_z0 is not None:
+        terms["depth_prior"] = st.depth_prior * depth_prior(
+            log_depths(ev, people, objects), ev.log_z0, ev.sigma)
+    if people and st.reprojection > 0 and "reprojection" in on:
+        terms["reprojection"] = st.reprojection * reprojection(
+            torch.stack([v.mean(0) for v in proxy]), ev.reference, ev.camera.f,
+            float(max(ev.camera.width, ev.camera.height)))
+    return terms
+
+
+def _interaction(ev: JointEvidence, proxy: list[Tensor], objs: list[Tensor]):
+    st = ev.settings
+    cats = [o.category for o in ev.objects]
+    z_thr = [st.z_threshold.get(c, math.inf) for c in cats]
+    parts = [{n: proxy[k][ids] for n, ids in p.part_ids.items()} for k, p in enumerate(ev.people)]
+    coarse = coarse_partners(proxy, parts, objs, [CATEGORIES[c].body_parts for c in cats],
+                             [CATEGORIES[c].bbox_expansion for c in cats], z_thr, ev.K)
+    inter = [ev.rows[o]["inter"] * centroid_mse(proxy[p], objs[o]) for p, o in coarse]
+    fine = []
+    for body in parts:
+        for o, obj in enumerate(ev.objects):
+            for part, body_parts in obj.contacts.items():
+                if part not in obj.part_ids:
+                    continue
+                a = objs[o][obj.part_ids[part]]
+                for name in body_parts:
+                    if name in body and len(body[name]) and part_pair_interacts(
+                            a, body[name], CATEGORIES[obj.category].part_bbox_expansion,
+                            z_thr[o], ev.K):
+                        fine.append(ev.rows[o]["inter_part"] * centroid_mse(body[name], a))
+    return inter, fine
+
+
+def _collision(ev: JointEvidence, people: list[Pose], objects: list[Pose],
+               proxy: list[Tensor], objs: list[Tensor], zero: Tensor) -> dict[str, Tensor]:
+    on = ev.settings.terms
+    grids = ([PlacedGrid(g, q.R, q.T, q.s) for g, q in zip(ev.person_grids, people, strict=True)]
+             + [PlacedGrid(g, q.R, q.T, q.s) for g, q in zip(ev.object_grids, objects,
+                                                             strict=True)])
+    out = {}
+    if "h_collision" in on and len(people) > 1:
+        n = len(people)
+        mask = kind_pair_mask(["human"] * n, "human", "human")
+        out["h_collision"] = ev.person_row["collision"] * scene_collision(
+            grids[:n], proxy, mask).total
+    if "ho_collision" in on and people and objects:
+        total = zero
+        n = len(people)
+        for h in range(n):
+            for o in range(len(objects)):
+                if not boxes_overlap(proxy[h], objs[o]):
+                    continue
+                pair = (pair_collision(grids[h], objs[o], grids[n + o].translation)
+                        + pair_collision(grids[n + o], proxy[h], grids[h].translation))
+                total = total + ev.rows[o]["collision"] * pair
+        out["ho_collision"] = total
+    return out
+
