@@ -1,4 +1,5 @@
-"""Ordinal depth loss on known layouts, against a naive per-pixel loop, and its gradient."""
+"""The ordinal depth loss's reductions on known layouts, against a naive per-pixel loop, and
+its gradient (PHOSA's form: tests/test_losses_phosa.py)."""
 
 import math
 
@@ -6,7 +7,7 @@ import pytest
 import torch
 
 from recon.errors import ReconError
-from recon.losses import depth_order_loss, rendered_front
+from recon.losses import pairwise_ordinal_depth
 
 D = torch.float64
 FAR = 100.0
@@ -23,147 +24,82 @@ def _two_strips(front_depth=2.0, back_depth=3.0):
     return depth, cover
 
 
-def _observed(front_in_overlap: int) -> torch.Tensor:
-    y = torch.full((4, 10), -1, dtype=torch.long)
-    y[:, :3], y[:, 6:9] = 0, 1
-    y[:, 3:6] = front_in_overlap
-    return y
+def _masks(front_in_overlap: int) -> torch.Tensor:
+    m = torch.zeros(2, 4, 10, dtype=torch.bool)
+    m[0, :, :3], m[1, :, 6:9] = True, True
+    m[front_in_overlap, :, 3:6] = True
+    return m
 
 
-def test_right_order_costs_nothing():
+@pytest.mark.parametrize("reduction", ["phosa", "pair", "image"])
+def test_right_order_costs_nothing(reduction):
     depth, cover = _two_strips()
     depth.requires_grad_(True)
-    loss = depth_order_loss(depth, cover, _observed(0))
+    loss = pairwise_ordinal_depth(depth, cover, _masks(0), reduction=reduction)
     assert loss.item() == 0.0 and loss.grad_fn is not None
 
 
-def test_swapped_order_is_penalised():
+def test_swapped_order_costs_the_overlap_in_each_reduction():
+    """Instance 1 is seen in front on the 12 overlapping pixels but renders 1 m behind."""
     depth, cover = _two_strips()
-    loss = depth_order_loss(depth, cover, _observed(1))
-    assert loss.item() == pytest.approx(12 * math.log1p(math.exp(1.0)) / 40)
-    summed = depth_order_loss(depth, cover, _observed(1), reduction="sum")
-    assert summed.item() == pytest.approx(12 * math.log1p(math.exp(1.0)))
-    assert summed.item() > 12 * math.log(2)
+    cost = 12 * math.log(1 + math.e)
+    masks = _masks(1)
+    assert pairwise_ordinal_depth(depth, cover, masks).item() == pytest.approx(cost / 4)
+    # the pair's contested pixels: observed as either where both render, the 12 of the overlap
+    assert pairwise_ordinal_depth(depth, cover, masks, reduction="pair").item() == \
+        pytest.approx(cost / 12)
+    assert pairwise_ordinal_depth(depth, cover, masks, reduction="image").item() == \
+        pytest.approx(cost / 40)
 
 
-def test_clamp_and_pair_mask():
-    depth, cover = _two_strips(front_depth=2.0, back_depth=7.0)
-    clamped = depth_order_loss(depth, cover, _observed(1), max_gap=2.0, reduction="sum")
-    assert clamped.item() == pytest.approx(12 * math.log1p(math.exp(2.0)))
-    mask = torch.ones(2, 2, dtype=torch.bool)
-    mask[1, 0] = False  # do not penalise "1 observed in front of rendered 0"
-    assert depth_order_loss(depth, cover, _observed(1), pair_mask=mask).item() == 0.0
-
-
-def test_observed_instance_must_render():
-    depth, cover = _two_strips()
-    y = _observed(1)
-    y[:, 0] = 1  # instance 1 observed where only instance 0 renders: not this loss's business
-    assert depth_order_loss(depth, cover, y, reduction="sum").item() == pytest.approx(
-        12 * math.log1p(math.exp(1.0)))
-
-
-def _naive(depth, cover, observed, max_gap=None):
+def _naive(depth, cover, masks, max_gap, reduction):
     n, h, w = depth.shape
     total = 0.0
-    for r in range(h):
-        for c in range(w):
-            ks = [k for k in range(n) if cover[k, r, c]]
-            y = int(observed[r, c])
-            if not ks or y < 0 or not cover[y, r, c]:
+    for i in range(n):
+        for j in range(n):
+            if i == j:
                 continue
-            front = min(ks, key=lambda k: float(depth[k, r, c]))
-            if front != y:
-                gap = float(depth[y, r, c] - depth[front, r, c])
-                gap = min(gap, max_gap) if max_gap is not None else gap
-                total += math.log1p(math.exp(gap))
-    return total / (h * w)
+            cost, contested = 0.0, 0
+            for y in range(h):
+                for x in range(w):
+                    both = bool(cover[i, y, x] and cover[j, y, x])
+                    contested += both and bool(masks[i, y, x] or masks[j, y, x])
+                    if both and masks[i, y, x] and not masks[j, y, x] and \
+                            depth[j, y, x] < depth[i, y, x]:
+                        gap = min(float(depth[i, y, x] - depth[j, y, x]), max_gap)
+                        cost += math.log(1 + math.exp(gap))
+            total += cost / max(contested, 1) if reduction == "pair" else cost
+    return total / (h * w) if reduction == "image" else total
 
 
-def test_matches_naive_loop_on_random_scene():
-    g = torch.Generator().manual_seed(0)
-    depth = torch.rand(3, 9, 11, generator=g, dtype=D) * 4 + 1
-    cover = torch.rand(3, 9, 11, generator=g) > 0.4
-    observed = torch.randint(-1, 3, (9, 11), generator=g)
-    for max_gap in (None, 1.5):
-        got = depth_order_loss(depth, cover, observed, max_gap=max_gap).item()
-        assert got == pytest.approx(_naive(depth, cover, observed, max_gap))
-        assert got > 0
-    front = rendered_front(depth, cover)
-    d = depth.masked_fill(~cover, torch.inf)
-    assert torch.equal(front[cover.any(0)], d.argmin(0)[cover.any(0)])
-    assert (front[~cover.any(0)] == -1).all()
+@pytest.mark.parametrize("reduction", ["pair", "image"])
+@pytest.mark.parametrize("seed", [0, 1])
+def test_reductions_match_a_naive_loop(reduction, seed):
+    g = torch.Generator().manual_seed(seed)
+    depth = 1 + 4 * torch.rand(3, 5, 6, generator=g, dtype=D)
+    cover = torch.rand(3, 5, 6, generator=g) > 0.3
+    owner = torch.randint(-1, 3, (5, 6), generator=g)
+    masks = owner[None] == torch.arange(3)[:, None, None]
+    got = pairwise_ordinal_depth(depth, cover, masks, max_gap=1.5, reduction=reduction)
+    assert got.item() == pytest.approx(_naive(depth, cover, masks, 1.5, reduction), rel=1e-9)
 
 
-def _naive_pair(depth, cover, observed, max_gap=None):
-    """Per unordered pair {a, b}: sum of the costs of its wrong pixels (observed one, the other
-    rendered in front) over its pixels observed as a or b where both render."""
-    n, h, w = depth.shape
-    cost, contested = {}, {}
-    for r in range(h):
-        for c in range(w):
-            y = int(observed[r, c])
-            if y < 0 or not cover[y, r, c]:
-                continue
-            ks = [k for k in range(n) if cover[k, r, c]]
-            for b in ks:
-                if b != y:
-                    key = (min(y, b), max(y, b))
-                    contested[key] = contested.get(key, 0) + 1
-            front = min(ks, key=lambda k: float(depth[k, r, c]))
-            if front != y:
-                gap = float(depth[y, r, c] - depth[front, r, c])
-                gap = min(gap, max_gap) if max_gap is not None else gap
-                key = (min(y, front), max(y, front))
-                cost[key] = cost.get(key, 0.0) + math.log1p(math.exp(gap))
-    return sum(v / contested[k] for k, v in cost.items())
-
-
-def test_pair_reduction_is_the_mean_over_each_pairs_contested_pixels():
-    depth, cover = _two_strips()
-    y = _observed(1)
-    y[:2, 3:6] = 0  # 6 of the 12 overlap pixels observed as 0 (right), 6 as 1 (wrong)
-    # pair {0, 1}: 12 contested pixels, 6 wrong
-    got = depth_order_loss(depth, cover, y, reduction="pair").item()
-    assert got == pytest.approx(6 * math.log1p(math.exp(1.0)) / 12)
-    # the same share of a pair wrong costs the same however large the overlap
-    big_d, big_c, big_y = torch.cat([depth] * 5, 1), torch.cat([cover] * 5, 1), torch.cat([y] * 5)
-    assert depth_order_loss(big_d, big_c, big_y, reduction="pair").item() == pytest.approx(got)
-    assert depth_order_loss(big_d, big_c, big_y, reduction="sum").item() == pytest.approx(
-        5 * depth_order_loss(depth, cover, y, reduction="sum").item())
-
-
-def test_pair_reduction_matches_naive_loop_and_gradcheck():
-    g = torch.Generator().manual_seed(3)
-    depth = (torch.rand(4, 8, 9, generator=g, dtype=D) * 4 + 1).requires_grad_(True)
-    cover = torch.rand(4, 8, 9, generator=g) > 0.4
-    observed = torch.randint(-1, 4, (8, 9), generator=g)
-    for max_gap in (None, 1.5):
-        got = depth_order_loss(depth, cover, observed, max_gap=max_gap, reduction="pair")
-        assert got.item() == pytest.approx(_naive_pair(depth.detach(), cover, observed, max_gap))
-        assert got.item() > 0
+@pytest.mark.parametrize("reduction", ["phosa", "pair", "image"])
+def test_gradcheck(reduction):
+    depth, cover = _two_strips(front_depth=2.2, back_depth=2.9)
+    depth = depth + 0.01 * torch.rand(depth.shape, generator=torch.Generator().manual_seed(0),
+                                      dtype=D)
+    masks = _masks(1)
     assert torch.autograd.gradcheck(
-        lambda d: depth_order_loss(d, cover, observed, reduction="pair"), (depth,))
+        lambda d: pairwise_ordinal_depth(d, cover, masks, reduction=reduction),
+        (depth.clone().requires_grad_(True),))
 
 
-def test_gradcheck_depth():
-    g = torch.Generator().manual_seed(1)
-    depth = (torch.rand(3, 6, 7, generator=g, dtype=D) * 3 + 1).requires_grad_(True)
-    cover = torch.rand(3, 6, 7, generator=g) > 0.3
-    observed = torch.randint(-1, 3, (6, 7), generator=g)
-    assert depth_order_loss(depth, cover, observed).item() > 0
-    assert torch.autograd.gradcheck(lambda d: depth_order_loss(d, cover, observed), (depth,))
-
-
-def test_empty_and_bad_input():
-    depth = torch.full((2, 3, 3), FAR, dtype=D, requires_grad=True)
-    cover = torch.zeros(2, 3, 3, dtype=torch.bool)
-    loss = depth_order_loss(depth, cover, torch.zeros(3, 3, dtype=torch.long))
-    loss.backward()
-    assert loss.item() == 0.0 and torch.equal(depth.grad, torch.zeros_like(depth))
+def test_bad_input_names_the_argument():
+    depth, cover = _two_strips()
+    with pytest.raises(ReconError, match="reduction"):
+        pairwise_ordinal_depth(depth, cover, _masks(0), reduction="mean")
     with pytest.raises(ReconError, match="coverage"):
-        depth_order_loss(depth, cover[:1], torch.zeros(3, 3, dtype=torch.long))
-    with pytest.raises(ReconError, match="observed"):
-        depth_order_loss(depth, cover, torch.full((3, 3), 5, dtype=torch.long))
-    with pytest.raises(ReconError, match="observed"):
-        depth_order_loss(depth, cover, torch.zeros(3, 4, dtype=torch.long))
+        pairwise_ordinal_depth(depth, cover[:1], _masks(0))
+    with pytest.raises(ReconError, match="max_gap"):
+        pairwise_ordinal_depth(depth, cover, _masks(0), max_gap=0.0)

@@ -24,12 +24,7 @@ from recon.losses.collision import (
     penetration,
     scene_collision,
 )
-from recon.losses.depth_order import (
-    PHOSA_IMAGE_SIZE,
-    depth_order_loss,
-    pairwise_ordinal_depth,
-    rendered_front,
-)
+from recon.losses.depth_order import PHOSA_IMAGE_SIZE, pairwise_ordinal_depth
 from recon.losses.depth_prior import depth_prior
 from recon.losses.interaction import (
     box_iou,
@@ -58,12 +53,12 @@ from recon.losses.silhouette import (
 
 __all__ = [
     "PHOSA_IMAGE_SIZE", "CollisionTerms", "PlacedGrid", "SDFGrid", "SilhouetteTerms",
-    "box_iou", "boxes_overlap", "centroid_mse", "coarse_partners", "depth_order_loss",
-    "depth_prior", "edge_chamfer", "edge_chamfer_sum", "edge_distance_transform", "edge_map",
+    "box_iou", "boxes_overlap", "centroid_mse", "coarse_partners", "depth_prior",
+    "edge_chamfer", "edge_chamfer_sum", "edge_distance_transform", "edge_map",
     "geman_mcclure", "grid_box", "image_box", "keep_ratio_silhouette", "kind_pair_mask",
     "masked_sum_silhouette", "occlusion_aware_silhouette", "offscreen_penalty",
     "pair_collision", "pairwise_ordinal_depth", "part_pair_interacts", "penetration",
-    "person_partners", "phosa_target", "point_mesh_distance", "rendered_front",
+    "person_partners", "phosa_target", "point_mesh_distance",
     "reprojection", "sample_phi", "scale_prior", "scene_collision", "sdf_grid",
     "silhouette_l2", "z_gap",
 ]
