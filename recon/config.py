@@ -78,8 +78,8 @@ DEFAULT_MIN_SCORE = 0.5
 @dataclass
 class DataConfig:
     root: str | None = None  # a folder of scene folders; null = the built-in suite
-    # the built-in suite used when root is null: synth-v2 | synth-v1 | coco-persons (photos)
-    suite: str = "synth-v2"
+    # the built-in suite used when root is null: synth-v3 | synth-v2 | synth-v1 | coco-persons
+    suite: str = "synth-v3"
     # built-in suite only: tune (the only split to tune on) or test (published figures);
     # synth-v1 has one split and ignores this
     split: str = "test"

@@ -42,7 +42,7 @@ def test_default_config_is_the_full_method_on_the_built_in_suite():
     cfg = compose_config()
     validate(cfg)
     assert cfg.method.name == "ours" and cfg.ablation.name == "full"
-    assert cfg.data.root is None and cfg.data.suite == "synth-v2" and cfg.data.split == "test"
+    assert cfg.data.root is None and cfg.data.suite == "synth-v3" and cfg.data.split == "test"
     assert cfg.occlusion.iou_threshold == 0.0 and cfg.occlusion.max_occluders == 4
     assert cfg.tracker.kind == "rerun" and cfg.body.model == "anny"
     assert cfg.method.humans.enabled and cfg.method.joint.enabled

@@ -1,6 +1,7 @@
 root: null          # null: the built-in synthetic suite (generated into the cache on first use)
-suite: synth-v2     # synth-v2 (default) | synth-v1 (the earlier benchmark, for comparison)
-split: test         # synth-v2: tune (tune settings here only) | test (published figures) |
+suite: synth-v3     # synth-v3 (default: real adult object sizes) | synth-v2 | synth-v1 (earlier
+                    # benchmarks, kept for comparison)
+split: test         # synth-v3, synth-v2: tune (tune settings here only) | test (published figures) |
                     # tune-occluded (24 occluded scenes, tuning only) |
                     # test-occluded (24 held-out occluded scenes)
 suite_scenes: 12    # built-in suite only: the split's first 12 scenes (3 per kind) keep the

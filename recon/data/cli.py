@@ -23,9 +23,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--count", type=int, default=8, help="number of scenes (default 8)")
     p.add_argument("--kind", choices=KINDS, default=None,
                    help="scene kind; default cycles through all kinds")
-    p.add_argument("--version", choices=("v3", "v2", "v1"), default="v2",
-                   help="benchmark version: v3 (synth-v2 with real adult object sizes, the "
-                        "method's size prior), v2 (default; held-out object shapes, varied "
+    p.add_argument("--version", choices=("v3", "v2", "v1"), default="v3",
+                   help="benchmark version: v3 (default; v2 with every object at a real adult "
+                        "size, the method's size prior), v2 (held-out object shapes, varied "
                         "cameras, realistic regressor) or v1 (the earlier benchmark)")
     p.add_argument("--device", default="cpu", help="torch device for posing bodies")
     return p

@@ -1,14 +1,14 @@
 """The built-in suites, generated on first use into the cache.
 
-- ``synth-v3``: synth-v2's splits (same names, seeds and counts) drawn with every object's
-  size from its category's real adult range, the distribution the method's size prior is
-  (``recon.objects.sizes``); everything else as synth-v2.
-- ``synth-v2`` (the default): 48 scenes in two splits of different seeds, each 24 scenes
-  (six per kind: hh, ho, mixed, occluded). ``tune`` (seed 21) is the only split that weights
-  and settings may be tuned on; ``test`` (seed 22) is where every published figure comes from.
-  Two more splits hold only the occluded kind, for the occlusion-aware object fit, whose effects
-  six scenes cannot resolve: ``tune-occluded`` (seed 24, 24 scenes, tuning only) and
-  ``test-occluded`` (seed 23, 24 scenes, held out).
+- ``synth-v3`` (the default): synth-v2's splits (same names, seeds and counts) drawn with
+  every object's size from its category's real adult range, the distribution the method's
+  size prior is (``recon.objects.sizes``); everything else as synth-v2.
+- ``synth-v2``: the benchmark before synth-v3, kept reproducible by name: 48 scenes in two
+  splits of different seeds, each 24 scenes (six per kind: hh, ho, mixed, occluded). ``tune``
+  (seed 21) is the only split that weights and settings may be tuned on; ``test`` (seed 22) is
+  where published figures come from. Two more splits hold only the occluded kind, for the
+  occlusion-aware object fit, whose effects six scenes cannot resolve: ``tune-occluded``
+  (seed 24, 24 scenes, tuning only) and ``test-occluded`` (seed 23, 24 scenes, held out).
 - ``synth-v1``: the earlier benchmark (library exemplars, one camera; ``recon.data.synth``),
   24 scenes from seed 1, one split (``all``), kept reproducible by name for comparison.
 
@@ -57,7 +57,7 @@ SUITES = {
     "synth-v2": SuiteSpec("v2", V2_SPLITS),
     "synth-v1": SuiteSpec("v1", {"all": Split(1, 24)}, flat=True),
 }
-DEFAULT_SUITE = "synth-v2"
+DEFAULT_SUITE = "synth-v3"
 DEFAULT_SPLIT = "test"
 
 
@@ -156,5 +156,5 @@ def default_suite_root(cfg=None) -> Path:
 
 
 def ensure_default_suite(cache_dir: str | Path | None = None, device: str = "cpu") -> Path:
-    """The default suite's split that figures come from (synth-v2, test)."""
+    """The default suite's split that figures come from (synth-v3, test)."""
     return ensure_suite(DEFAULT_SUITE, DEFAULT_SPLIT, cache_dir, device)
