@@ -29,6 +29,7 @@ from recon.inputs.humans_json import HumanInit, read_humans
 from recon.optimize.common import StageRecord, Timer
 from recon.optimize.humans import optimise_humans
 from recon.optimize.joint import optimise_joint
+from recon.optimize.peak_memory import PeakMemory
 from recon.optimize.state import ObjectFit, Person
 from recon.pipeline_parts import (
     build_people,
@@ -128,36 +129,44 @@ def reconstruct_scene(inp: SceneInput, cfg, tracker=None, cache: DiskCache | Non
     library = load_library()
     stages: list[StageRecord] = []
 
-    with Timer() as t_detect:
+    with Timer() as t_detect, PeakMemory(device) as m_detect:
         detections = detect(inp, cfg)
     _log_detections(tracker, detections)
-    stages.append(StageRecord("detect", t_detect.seconds))
+    stages.append(StageRecord("detect", t_detect.seconds, peak_mb=m_detect.peak_mb))
 
-    with Timer() as t_place:
+    with Timer() as t_place, PeakMemory(device) as m_place:
         people = build_people(inp, detections, model, device)
         person_grids = grids_for_people(people, cache)
-    stages.append(StageRecord("place_humans", t_place.seconds))
+    stages.append(StageRecord("place_humans", t_place.seconds, peak_mb=m_place.peak_mb))
     _log_meshes(tracker, people, [], with_faces=True)
 
-    with Timer() as t_obj:
+    with Timer() as t_obj, PeakMemory(device) as m_obj:
         objects, obj_record = fit_objects(inp, detections, library, settings, cache, device,
                                           tracker, people)
     obj_record.seconds = t_obj.seconds
+    obj_record.peak_mb = m_obj.peak_mb
     stages.append(obj_record)
     init = to_scene(inp, people, objects, model, stage="init", initial=True)
 
     callback = _callback(tracker)
     if settings.humans_enabled and len(people) > 1:
-        stages.append(run_stage(
-            "humans", lambda cb: optimise_humans(people, person_grids, inp.camera,
-                                                 settings.humans, cb),
-            people, [], inp.camera, settings.humans, cache, callback))
+        with PeakMemory(device) as m_humans:
+            record = run_stage(
+                "humans", lambda cb: optimise_humans(people, person_grids, inp.camera,
+                                                     settings.humans, cb),
+                people, [], inp.camera, settings.humans, cache, callback)
+        record.peak_mb = m_humans.peak_mb
+        stages.append(record)
     if settings.joint_enabled and (people or objects):
-        object_grids = grids_for_objects(objects, cache)
-        stages.append(run_stage(
-            "joint", lambda cb: optimise_joint(people, objects, person_grids, object_grids,
-                                               inp.camera, settings.joint, cb),
-            people, objects, inp.camera, settings.joint, cache, callback))
+        with PeakMemory(device) as m_joint:
+            object_grids = grids_for_objects(objects, cache)
+            record = run_stage(
+                "joint", lambda cb: optimise_joint(people, objects, person_grids,
+                                                   object_grids, inp.camera, settings.joint,
+                                                   cb),
+                people, objects, inp.camera, settings.joint, cache, callback)
+        record.peak_mb = m_joint.peak_mb
+        stages.append(record)
     result = to_scene(inp, people, objects, model, stage="result", initial=False)
     _log_meshes(tracker, people, objects, with_faces=False)
     _log_outcome(tracker, inp, init, stages)
