@@ -1,0 +1,219 @@
+"""Who stands on the ground plane, where they touch it, and placing them on it (ours' extra
+``ground_plane``; the plane's fit is ``recon.extras.ground_plane``).
+
+Candidates come from evidence, never from the current depths:
+
+- a person stands when the pose says so — the legs are extended (the soles lie at least
+  ``standing_leg_fraction`` of the body's height below the buttocks: ~0.49 standing,
+  ~0.41 riding, ~0.34 sitting for anny's presets) and the lowest vertex is a foot — when the
+  soles are seen (their pixel at the bottom of the person's visible mask, the mask not cut by
+  the image's lower border), and when the image shows no support by an object (no buttocks
+  or foot contact, ``recon.extras.contact_evidence``);
+- an object rests when its category stands on the ground (``SUPPORT_PARTS``: wheels, a
+  bench's legs or frame, a skateboard lying in any way), its fitted pose has the support
+  parts at the bottom (a bicycle upside down is not resting) and their pixel is seen at the
+  bottom of the object's (amodal) target mask.
+
+The support point is the mean of the support vertices within ``SOLE_BAND`` of the lowest
+(a person's soles along its own body axis; an object's support parts along the plane's
+normal). The plane is fitted to people first (their depths are the better ones), then to
+people and resting objects together; after the robust fit, a candidate whose residual is
+outside the gate is judged off the ground (a rider the pose missed, someone on a step) and
+stays where it is. Every inlier slides along its viewing rays by ``k = exp(lambda * r)``, its
+residual r weighted by ``lambda = sigma^2 / (sigma^2 + spread^2)``: its own depth
+uncertainty against the plane's at its ray.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import torch
+from torch import Tensor
+
+from recon.extras.ground_plane import Plane, fit_ground_plane
+from recon.optimize.state import ObjectFit, Person
+from recon.scene import Camera, mask_bbox
+
+SOLE_BAND = 0.02  # m: support vertices this close to the lowest one make the support point
+FOOT_PARTS = ("left_foot", "right_foot")
+SUPPORT_PARTS: dict[str, tuple[str, ...]] = {
+    "bicycle": ("front_wheel", "rear_wheel"),
+    "motorcycle": ("front_wheel", "rear_wheel"),
+    "bench": ("legs", "frame"),
+    "skateboard": (),  # any orientation lies on the ground: the whole board
+}
+UPRIGHT_PARTS_AT_BOTTOM = 0.1  # support parts within this fraction of the extent of the bottom
+
+
+@dataclass(frozen=True)
+class GroundSettings:
+    people_sigma: float  # relative depth uncertainty of a regressed person
+    object_sigma: float  # ... of a silhouette-fitted object
+    gate: float  # inlier test, standard deviations
+    standing_leg_fraction: float
+    up_sigma_deg: float  # standing people's up directions as evidence of the tilt
+    tilt_sigma_deg: tuple[float, float]  # prior spread of pitch and of roll
+    sole_band_px: float  # soles' pixel within this of the mask's bottom (px) ...
+    sole_band_fraction: float  # ... or this fraction of the mask's height
+    objects: bool = True  # resting objects join the fit and are placed
+
+
+@dataclass
+class Support:
+    """One candidate's support: instance index and kind, vertex ids in its own mesh (a
+    person's proxy, an object's exemplar), the point and its depth uncertainty."""
+
+    kind: str  # human | object
+    index: int
+    vertex_ids: Tensor  # (n,)
+    point: Tensor  # (3,) camera frame
+    sigma: float
+
+
+@dataclass
+class GroundRecord:
+    plane: Plane | None = None
+    decisions: dict[str, str] = field(default_factory=dict)  # instance id -> why
+    moved: dict[str, float] = field(default_factory=dict)  # instance id -> k
+    supports: list[Support] = field(default_factory=list)  # placed instances' supports
+
+
+def leg_fraction(body: Tensor, part_ids: dict[str, Tensor]) -> float:
+    """How far the soles lie below the buttocks, as a fraction of the body's height, in the
+    body frame (y down) of body (V, 3)."""
+    y = body[:, 1]
+    sole = float(y[torch.cat([part_ids[n] for n in FOOT_PARTS])].max())
+    return (sole - float(y[part_ids["buttocks"]].mean())) / max(sole - float(y.min()), 1e-6)
+
+
+def _lowest(v: Tensor, ids: Tensor, down: Tensor) -> Tensor:
+    """ids (n,) of vertices v (V, 3) within SOLE_BAND of the lowest along ``down`` (3,)."""
+    depth = v[ids] @ down
+    return ids[depth >= depth.max() - SOLE_BAND]
+
+
+def _seen_at_bottom(point: Tensor, mask: np.ndarray | None, camera: Camera,
+                    st: GroundSettings) -> str | None:
+    """None when the point's pixel is at the bottom of the mask, else why not."""
+    box = mask_bbox(mask) if mask is not None else None
+    if box is None:
+        return "no mask"
+    if box[3] >= camera.height - 1:
+        return "cut by the image border"
+    p = point.detach().double()
+    v = camera.f * float(p[1] / p[2]) + camera.cy
+    band = max(st.sole_band_px, st.sole_band_fraction * (box[3] - box[1]))
+    if abs(v - box[3]) > band:
+        return f"support pixel {v:.0f} not at the mask's bottom {box[3]:.0f}"
+    return None
+
+
+def person_support(k: int, p: Person, camera: Camera, st: GroundSettings,
+                   supported: set[int]) -> tuple[Support | None, Tensor | None, str]:
+    """A person's support (or None), its up direction and the reason."""
+    legs = leg_fraction(p.body_proxy, p.part_ids)
+    feet = torch.cat([p.part_ids[n] for n in FOOT_PARTS])
+    down = torch.tensor([0.0, 1.0, 0.0], dtype=p.body_proxy.dtype, device=p.body_proxy.device)
+    if legs < st.standing_leg_fraction:
+        return None, None, f"not standing (legs {legs:.2f})"
+    if int(p.body_proxy[:, 1].argmax()) not in set(feet.tolist()):
+        return None, None, "feet not lowest"
+    if k in supported:
+        return None, None, "on an object"
+    ids = _lowest(p.body_proxy, feet, down)
+    point = p.world("proxy")[ids].mean(0)
+    why = _seen_at_bottom(point, p.mask, camera, st)
+    if why:
+        return None, None, f"feet not seen ({why})"
+    up = -(p.rotation() @ down)
+    return Support("human", k, ids, point.detach(), st.people_sigma), up.detach(), "standing"
+
+
+def object_support(k: int, o: ObjectFit, camera: Camera, st: GroundSettings,
+                   normal: Tensor | None) -> tuple[Support | None, str]:
+    """A resting object's support (or None) and the reason; ``normal``: the plane's up
+    normal so far (None: the object's own up axis)."""
+    if o.category not in SUPPORT_PARTS:
+        return None, "held category"
+    w = o.world().detach()
+    R = o.pose.rotation().detach()
+    down = -normal.to(w) if normal is not None else R @ torch.tensor([0.0, 1.0, 0.0]).to(w)
+    names = [n for n in SUPPORT_PARTS[o.category] if n in o.part_ids]
+    every = torch.arange(len(w), device=w.device)
+    ids = torch.cat([o.part_ids[n] for n in names]) if names else every
+    depth = w @ down
+    extent = float(depth.max() - depth.min())
+    if float(depth.max() - depth[ids].max()) > UPRIGHT_PARTS_AT_BOTTOM * extent:
+        return None, "support parts not at the bottom"
+    depth_ids = w[ids] @ down
+    ids = ids[depth_ids >= depth_ids.max() - SOLE_BAND * float(torch.exp(o.pose.log_s))]
+    point = w[ids].mean(0)
+    why = _seen_at_bottom(point, o.target, camera, st)
+    if why:
+        return None, f"support not seen ({why})"
+    return Support("object", k, ids, point, st.object_sigma), "resting"
+
+
+def _fit(supports: list[Support], ups: list[Tensor], st: GroundSettings):
+    pts = torch.stack([s.point for s in supports]).double()
+    sig = torch.tensor([s.sigma for s in supports], dtype=torch.float64)
+    u = torch.stack(ups).double() if ups else None
+    return fit_ground_plane(pts, sig, u, st.up_sigma_deg, st.tilt_sigma_deg, st.gate)
+
+
+def place_on_ground(people: list[Person], objects: list[ObjectFit], camera: Camera,
+                    st: GroundSettings, supported: set[int]) -> GroundRecord:
+    """Fit the plane, decide who touches it and slide each of those along its viewing rays
+    onto it (in place); ``supported``: indices of people the image shows resting on an
+    object. Returns the plane, each instance's decision and each move."""
+    rec = GroundRecord()
+    cand: list[Support] = []
+    ups: list[Tensor] = []
+    with torch.no_grad():
+        for k, p in enumerate(people):
+            s, up, why = person_support(k, p, camera, st, supported)
+            rec.decisions[p.id] = why
+            if s is not None:
+                cand.append(s)
+                ups.append(up)
+        fit = _fit(cand, ups, st) if cand else None
+        if st.objects:
+            normal = fit.plane.normal if fit is not None else None
+            for k, o in enumerate(objects):
+                s, why = object_support(k, o, camera, st, normal)
+                rec.decisions[o.id] = why
+                if s is not None:
+                    cand.append(s)
+            if cand and (fit is None or any(s.kind == "object" for s in cand)):
+                fit = _fit(cand, ups, st)
+        if fit is None:
+            return rec
+        rec.plane = fit.plane
+        for n, s in enumerate(cand):
+            inst = people[s.index] if s.kind == "human" else objects[s.index]
+            r, spread = float(fit.residuals[n]), float(fit.spread[n])
+            if not bool(fit.inliers[n]) or not math.isfinite(r):
+                rec.decisions[inst.id] += f"; off the plane (residual {r:+.3f})"
+                continue
+            k = math.exp(s.sigma ** 2 / (s.sigma ** 2 + spread ** 2) * r)
+            _slide(inst, k)
+            rec.moved[inst.id] = k
+            s.point = s.point * k
+            rec.supports.append(s)
+            rec.decisions[inst.id] += f"; on the plane, k = {k:.3f}"
+    return rec
+
+
+def _slide(inst: Person | ObjectFit, k: float) -> None:
+    """Scale an instance about the camera centre by k: along its viewing rays, its
+    projection unchanged."""
+    if isinstance(inst, Person):
+        inst.log_s = inst.log_s + math.log(k)
+        return
+    step = torch.tensor([0.0, 0.0, math.log(k)], dtype=inst.pose.uvl.dtype,
+                        device=inst.pose.uvl.device)
+    inst.pose.uvl = inst.pose.uvl + step
+    inst.pose.log_s = inst.pose.log_s + math.log(k)

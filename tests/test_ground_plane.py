@@ -1,0 +1,170 @@
+"""Ours' ground plane on known geometry: a plane through known feet among outliers comes
+back within 1 cm and 0.5 degrees; the ray factor puts a point on the plane; a rider's feet
+off the plane are not counted; standing people with wrong depths land on the plane nearer
+their true depths, the rider stays."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+import torch
+
+from recon.extras.ground_plane import (
+    Plane,
+    fit_ground_plane,
+    log_residuals,
+    plane_contact_loss,
+    plane_normal,
+    weighted_median,
+)
+
+PITCH, ROLL, HEIGHT = 11.0, -3.0, 1.6
+FEET_XZ = [(-1.5, 4.0), (0.5, 5.0), (1.2, 7.0), (-0.3, 9.0), (2.0, 6.0), (-2.0, 5.5)]
+
+
+def _normal(pitch_deg: float = PITCH, roll_deg: float = ROLL) -> torch.Tensor:
+    return plane_normal(torch.tensor(math.radians(pitch_deg), dtype=torch.float64),
+                        torch.tensor(math.radians(roll_deg), dtype=torch.float64))
+
+
+def _on_plane(xz, normal=None, height=HEIGHT, lift=0.0) -> torch.Tensor:
+    """(N, 3) points at camera x, z whose y puts them ``lift`` m above the plane."""
+    n = _normal() if normal is None else normal
+    pts = []
+    for x, z in xz:
+        y = (lift - height - n[0] * x - n[2] * z) / n[1]
+        pts.append([x, float(y), z])
+    return torch.tensor(pts, dtype=torch.float64)
+
+
+def _angle_deg(a: torch.Tensor, b: torch.Tensor) -> float:
+    return math.degrees(math.acos(min(1.0, float(a.double() @ b.double()))))
+
+
+def test_weighted_median_is_the_half_weight_value():
+    v = torch.tensor([3.0, 1.0, 2.0, 10.0])
+    assert float(weighted_median(v, torch.ones(4))) == 2.0
+    assert float(weighted_median(v, torch.tensor([1.0, 1.0, 1.0, 5.0]))) == 10.0
+
+
+def test_plane_through_known_feet_with_outliers():
+    feet = _on_plane(FEET_XZ)
+    # a rider's feet 0.35 m up, a jumper 0.6 m up, a person on a step 0.5 m up (at 6 %
+    # depth uncertainty a 0.3 m step 6.4 m away is within 3.5 sigma: residuals alone cannot
+    # tell it, which is why candidates need pose evidence too)
+    outliers = _on_plane([(0.3, 5.0), (1.0, 7.5), (-1.0, 6.5)], lift=0.0)
+    outliers = outliers + _normal()[None] * torch.tensor([[0.35], [0.6], [0.5]],
+                                                         dtype=torch.float64)
+    pts = torch.cat([feet, outliers])
+    fit = fit_ground_plane(pts, torch.full((len(pts),), 0.06, dtype=torch.float64),
+                           tilt_sigma_deg=(20.0, 20.0))
+    assert abs(fit.plane.height - HEIGHT) < 0.01, fit.plane.height
+    assert _angle_deg(fit.plane.normal, _normal()) < 0.5
+    pitch, roll = fit.plane.pitch_roll
+    assert abs(pitch - PITCH) < 0.5 and abs(roll - ROLL) < 0.5, (pitch, roll)
+    assert fit.inliers.tolist() == [True] * len(feet) + [False] * 3
+    assert float(fit.plane.heights(feet).abs().max()) < 0.01
+
+
+def test_up_directions_fix_the_tilt_a_row_of_feet_leaves_open():
+    # every foot at the same depth: the pitch about that row is not in the points
+    row = _on_plane([(-2.0, 6.0), (-0.7, 6.0), (0.6, 6.0), (1.9, 6.0)])
+    sigma = torch.full((4,), 0.06, dtype=torch.float64)
+    ups = _normal().expand(4, 3)
+    fit = fit_ground_plane(row, sigma, ups, up_sigma_deg=5.0, tilt_sigma_deg=(20.0, 20.0))
+    assert _angle_deg(fit.plane.normal, _normal()) < 0.5
+    # the tilt prior (20 deg) against four ups (5 deg) keeps 1.5 % of the pitch: 0.17 deg,
+    # 1.7 cm of height at 6 m
+    assert abs(fit.plane.height - HEIGHT) < 0.02
+
+
+def test_ray_factor_puts_a_point_on_the_plane():
+    plane = Plane(_normal(), HEIGHT)
+    x = _on_plane([(0.7, 5.0)])
+    for k in (0.8, 1.25):
+        assert float(plane.ray_factors(x * k)[0]) == pytest.approx(1 / k, rel=1e-9)
+        assert float(plane.heights(plane.ray_factors(x * k)[:, None] * x * k)[0]) == \
+            pytest.approx(0.0, abs=1e-9)
+    above = torch.tensor([[0.0, -3.0, 5.0]], dtype=torch.float64)  # above the horizon
+    assert math.isinf(float(plane.ray_factors(above)[0]))
+    assert math.isinf(float(log_residuals(above, _normal(), torch.tensor(0.0))[0]))
+
+
+def test_plane_contact_loss_is_the_log_depth_change_squared():
+    plane = Plane(_normal(), HEIGHT)
+    x = _on_plane([(0.7, 5.0), (-1.0, 7.0)]).requires_grad_(True)
+    sigma = torch.tensor([0.1, 0.2], dtype=torch.float64)
+    loss = plane_contact_loss(x * torch.tensor([[1.1], [1.0]], dtype=torch.float64), plane,
+                              sigma)
+    assert float(loss) == pytest.approx((math.log(1 / 1.1) / 0.1) ** 2, rel=1e-9)
+    assert torch.autograd.gradcheck(lambda p: plane_contact_loss(p, plane, sigma),
+                                    (x.detach().clone().requires_grad_(True) * 1.05,))
+
+
+def test_a_fit_without_points_is_refused():
+    from recon.errors import ReconError
+
+    with pytest.raises(ReconError, match="no support points"):
+        fit_ground_plane(torch.zeros(0, 3), torch.zeros(0))
+    with pytest.raises(ReconError, match="sigma"):
+        fit_ground_plane(torch.ones(1, 3), torch.zeros(1))
+
+
+# ---------------------------------------------------------------- people on the plane
+
+
+def _person(model, pose_name: str, x: float, z_level: float, k: float, name: str, camera):
+    """A person of ``pose_name`` whose soles stand on the plane at level-frame (x, z_level),
+    then slid along its viewing rays by k (a depth error); its mask rendered."""
+    import roma
+
+    from recon.bodies import BodyParams
+    from recon.bodies.poses import pose_preset
+    from recon.optimize.state import Person
+    from recon.render import render_meshes
+
+    pose = model.pose_from_dict({b: torch.tensor(v, dtype=torch.float32)
+                                 for b, v in pose_preset(pose_name).items()})
+    with torch.no_grad():
+        body = model.articulate(BodyParams(pose=pose))
+    proxy = body.proxy_vertices[0]
+    feet = torch.cat([model.proxy_part_vertices[n] for n in ("left_foot", "right_foot")])
+    sole = proxy[feet[proxy[feet, 1].argmax()]]
+    R0 = roma.rotvec_to_rotmat(torch.tensor([math.radians(PITCH), 0.0, 0.0]))
+    ground = R0 @ torch.tensor([x, HEIGHT, z_level])
+    p = Person(id=name, body_full=body.vertices[0], body_proxy=proxy, faces=model.faces,
+               proxy_faces=model.proxy_faces, R0=R0, t0=ground - R0 @ sole, mask=None,
+               part_ids=dict(model.proxy_part_vertices))
+    with torch.no_grad():
+        p.mask = render_meshes([p.world("full")], [p.faces], camera,
+                               with_depth=False).coverage[0].numpy()
+    p.log_s = torch.tensor(math.log(k))
+    return p
+
+
+def test_standing_people_land_on_the_plane_and_the_rider_stays(body_model):
+    from recon.extras.ground_support import GroundSettings, place_on_ground
+    from recon.scene import Camera
+
+    camera = Camera.default(640, 480)
+    errors = {"h0": 1.08, "h1": 0.94, "h2": 0.93, "h3": 1.05}
+    spots = {"h0": (-1.2, 5.0), "h1": (0.4, 6.0), "h2": (1.5, 7.5), "h3": (-0.2, 8.5)}
+    people = [_person(body_model, "standing", *spots[i], k, i, camera) for i, k in errors.items()]
+    rider = _person(body_model, "riding", 0.9, 5.5, 1.0, "rider", camera)
+    rider.t0 = rider.t0 - torch.tensor(_normal().tolist(), dtype=torch.float32) * 0.35
+    st = GroundSettings(people_sigma=0.06, object_sigma=0.2, gate=3.0,
+                        standing_leg_fraction=0.45, up_sigma_deg=5.0, tilt_sigma_deg=(20.0, 5.0),
+                        sole_band_px=6.0, sole_band_fraction=0.08)
+    before = {p.id: abs(math.log(float(p.log_s.exp()))) for p in people}
+    rec = place_on_ground(people + [rider], [], camera, st, supported=set())
+    assert rec.plane is not None
+    assert abs(rec.plane.height - HEIGHT) < 0.08, rec.plane.height  # 5 %, from four people
+    assert "not standing" in rec.decisions["rider"] and "rider" not in rec.moved
+    after = {p.id: abs(float(p.log_s)) for p in people}
+    assert set(rec.moved) == set(errors)
+    # the depth errors (+8, -6, -7, +5 %) partly average out on the shared plane: four
+    # points and three unknowns leave the plane about as uncertain as each person at its
+    # ray, so each moves about half way (0.26 -> 0.15 in sum |log k| here)
+    assert sum(after.values()) < 0.65 * sum(before.values()), (before, after)
+    assert float(rider.log_s) == 0.0
