@@ -145,3 +145,26 @@ def test_scale_prior():
         scale_prior(s, torch.ones(3, dtype=D))
     with pytest.raises(ReconError, match="std"):
         scale_prior(s, std=0.0)
+
+
+@pytest.mark.parametrize("kernel", [3, 7])
+def test_box_max_equals_max_pool_with_the_same_gradient(kernel):
+    """The separable window maximum against the 2-D pool, on silhouette-like images (hard 0 /
+    1 with ramps: windows full of ties) and random ones: the same values, and the gradient on
+    the same pixels."""
+    from recon.losses.silhouette import box_max
+
+    gen = torch.Generator().manual_seed(0)
+    hard = (torch.rand(5, 20, 23, generator=gen, dtype=torch.float64) > 0.5).double()
+    hard[:, ::3] = torch.rand(5, 7, 23, generator=gen, dtype=torch.float64).clamp(0.3, 1.0)
+    for x in (hard, torch.rand(5, 20, 23, generator=gen, dtype=torch.float64)):
+        x = x.clone().requires_grad_(True)
+        weight = torch.randn(5, 20, 23, generator=gen, dtype=torch.float64)
+        pooled = torch.nn.functional.max_pool2d(x[:, None], kernel, stride=1,
+                                                padding=kernel // 2)[:, 0]
+        (expected,) = torch.autograd.grad((pooled * weight).sum(), x)
+        separable = box_max(x, kernel)
+        (got,) = torch.autograd.grad((separable * weight).sum(), x)
+        assert torch.equal(separable, pooled)
+        assert torch.allclose(got, expected, rtol=0, atol=1e-12)
+        assert torch.equal(got != 0, expected != 0)

@@ -335,3 +335,32 @@ def test_the_occluder_push_leaves_a_consistent_object_alone(case):
     moved = push_behind_occluders([person], [board], CAM, loss_camera(CAM, 160), 0.1, 0.9)
     assert moved == {}
     assert torch.equal(board.pose.uvl, uvl) and torch.equal(board.pose.log_s, log_s)
+
+
+def test_candidates_with_the_same_target_are_searched_once_with_the_same_result(monkeypatch):
+    """Removing an occluder that does not touch the object re-detects the same mask: the
+    duplicate takes the earlier search's fit, as searching again would give."""
+    import recon.optimize.objects as objects
+
+    ex = load_library().get("bench/park")
+    world = torch.tensor(ex.vertices) + torch.tensor([0.2, 0.5, 5.0])
+    with torch.no_grad():
+        mask = render_meshes([world], torch.tensor(ex.faces), CAM,
+                             with_depth=False).coverage[0].numpy()
+    eta = np.ones_like(mask)
+    eta[:, :300] = False
+    settings = dataclasses.replace(_ours().objects, exemplars=1, search=dataclasses.replace(
+        _ours().objects.search, hypotheses=16, batch=16, iterations=3, lr=0.01))
+    calls = []
+    search = objects.pose_search
+    monkeypatch.setattr(objects, "pose_search", lambda *a, **k: calls.append(1) or search(*a, **k))
+    plain, same, other = (Candidate((), mask, eta, 0), Candidate((3,), mask.copy(), eta.copy(), 1),
+                          Candidate((4,), mask, np.ones_like(mask), 2))
+    fits = objects.fit_candidates("bench", [ex], [plain, same, other], mask, CAM, 1.0, settings,
+                                  StageRecord("objects"), "cpu")
+    assert len(calls) == 2  # plain and other; same reuses plain's
+    assert all(f.candidate is c for f, c in zip(fits, (plain, same, other), strict=True))
+    alone = objects.fit_candidates("bench", [ex], [same], mask, CAM, 1.0, settings,
+                                   StageRecord("objects"), "cpu")[0]
+    assert fits[1].loss == alone.loss and fits[1].iou == alone.iou
+    assert torch.equal(fits[1].rotation, alone.rotation) and torch.equal(fits[1].uvl, alone.uvl)

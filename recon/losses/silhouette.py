@@ -116,8 +116,19 @@ def edge_chamfer(silhouette: Tensor, edge_dt: Tensor, keep: Tensor | None = None
         dt = dt.expand(shape)
     dt = _as_float("edge_dt", dt, shape, silhouette)
     s = silhouette if k is None else k * silhouette
-    band = F.max_pool2d(s[:, None], kernel, stride=1, padding=kernel // 2)[:, 0] - s
+    band = box_max(s, kernel) - s
     return _normalised((band * dt).sum((1, 2)), None, silhouette, normalise, pixel_area)
+
+
+def box_max(x: Tensor, kernel: int) -> Tensor:
+    """(B, H, W) maximum over each pixel's ``kernel`` x ``kernel`` window (the image's
+    outside ignored): ``max_pool2d(x, kernel, stride=1, padding=kernel // 2)``, as a row pass
+    then a column pass (2k comparisons a pixel, not k^2). The same values, and the gradient
+    goes to the same pixel: both take a window's first maximum in row-major order (the
+    column pass the topmost row holding it, the row pass that row's leftmost)."""
+    pad = kernel // 2
+    rows = F.max_pool2d(x[:, None], (1, kernel), stride=1, padding=(0, pad))
+    return F.max_pool2d(rows, (kernel, 1), stride=1, padding=(pad, 0))[:, 0]
 
 
 def _normalised(total: Tensor, keep: Tensor | None, like: Tensor, normalise: str,

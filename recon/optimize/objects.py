@@ -14,7 +14,7 @@ The pose is R and a translation; the scale stays at the category's prior mean he
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -90,13 +90,28 @@ def fit_candidates(category: str, exemplars, candidates: list[Candidate],
                    ) -> list[FitResult]:
     """Every candidate target's best fit over the exemplars (chosen by
     ``settings.subset_rule``, as the candidates are), in the candidates' order; empty targets
-    are left out."""
+    are left out.
+
+    A fit depends on its candidate only through the target and eta, so a candidate whose
+    target and eta equal an earlier one's (removing an occluder that does not touch the
+    object often re-detects the same mask) takes that candidate's fits as they are: the same
+    result as searching again, at no cost."""
     out = []
+    searched: dict[tuple[bytes, bytes | None], list[FitResult]] = {}
     for cand in candidates:
         if cand.target.sum() == 0:
             continue
-        fits = [fit_one(ex, cand, visible, camera, scale_mean, settings, record, device)
-                for ex in exemplars[: settings.exemplars]]
+        keep = cand.eta if settings.use_eta else None
+        key = (np.packbits(cand.target).tobytes(),
+               None if keep is None else np.packbits(keep).tobytes())
+        if key in searched:
+            fits = [replace(f, candidate=cand) for f in searched[key]]
+            for f in fits:
+                record.add({"fit_loss": f.loss})
+        else:
+            fits = [fit_one(ex, cand, visible, camera, scale_mean, settings, record, device)
+                    for ex in exemplars[: settings.exemplars]]
+            searched[key] = fits
         out.append(choose_fit(fits, settings.subset_rule))
     if not out:
         raise ReconError(f"{category} object: every candidate target mask is empty")
