@@ -352,8 +352,9 @@ def test_candidates_with_the_same_target_are_searched_once_with_the_same_result(
     settings = dataclasses.replace(_ours().objects, exemplars=1, search=dataclasses.replace(
         _ours().objects.search, hypotheses=16, batch=16, iterations=3, lr=0.01))
     calls = []
-    search = objects.pose_search
-    monkeypatch.setattr(objects, "pose_search", lambda *a, **k: calls.append(1) or search(*a, **k))
+    search = objects.pose_search_meshes
+    monkeypatch.setattr(objects, "pose_search_meshes",
+                        lambda *a, **k: calls.append(1) or search(*a, **k))
     plain, same, other = (Candidate((), mask, eta, 0), Candidate((3,), mask.copy(), eta.copy(), 1),
                           Candidate((4,), mask, np.ones_like(mask), 2))
     fits = objects.fit_candidates("bench", [ex], [plain, same, other], mask, CAM, 1.0, settings,

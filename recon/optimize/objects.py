@@ -7,6 +7,11 @@ fit has the lowest search loss wins (the paper's L_occ-sil, eq. 12: the masked L
 plus the edge chamfer; ``recon.optimize.subset_rule``). PHOSA is the same stage with one
 exemplar and the detected mask only.
 
+The exemplars tried on one target share its crop and are searched together, in one render
+per step (``recon.optimize.pose_search.pose_search_meshes``: each gets its own search's
+result). Ours' ``pruned_search`` extra refines only the best-starting hypotheses
+(``recon.optimize.pruned_search``).
+
 The pose is R and a translation; the scale stays at the category's prior mean here
 (silhouettes cannot tell scale from depth) and is refined in the joint stage.
 """
@@ -23,7 +28,8 @@ from torch import Tensor
 
 from recon.errors import ReconError
 from recon.optimize.common import StageRecord
-from recon.optimize.pose_search import PoseSearchSettings, pose_search
+from recon.optimize.pose_search import PoseSearchSettings, pose_search_meshes
+from recon.optimize.pruned_search import PrunedSearchSettings, pruned_pose_search
 from recon.optimize.subset_rule import SUBSET_RULES, choose_fit
 from recon.optimize.subset_rule import better as _better
 from recon.scene import Camera
@@ -32,7 +38,7 @@ if TYPE_CHECKING:
     from recon.optimize.state import ObjectFit
 
 __all__ = ["SUBSET_RULES", "Candidate", "FitResult", "ObjectStageSettings", "best_fit",
-           "choose_fit", "fit_candidates", "object_fit", "_better"]
+           "choose_fit", "fit_candidates", "fit_exemplars", "object_fit", "_better"]
 
 
 @dataclass(frozen=True)
@@ -41,6 +47,7 @@ class ObjectStageSettings:
     exemplars: int  # the category's first N exemplars
     use_eta: bool  # keep = eta (else every pixel counts)
     subset_rule: str = "loss"  # SUBSET_RULES
+    pruned: PrunedSearchSettings | None = None  # ours' pruned search (None: PHOSA's)
 
 
 @dataclass(frozen=True)
@@ -69,19 +76,30 @@ def _mesh(exemplar, device) -> tuple[Tensor, Tensor]:
     return v, torch.tensor(np.asarray(exemplar.faces), dtype=torch.int64, device=device)
 
 
-def fit_one(exemplar, cand: Candidate, visible: np.ndarray, camera: Camera, scale_mean: float,
-            settings: ObjectStageSettings, record: StageRecord, device) -> FitResult:
-    """The pose search for one exemplar (at ``scale_mean``) and one candidate target."""
+def fit_exemplars(exemplars, cand: Candidate, visible: np.ndarray, camera: Camera,
+                  scale_mean: float, settings: ObjectStageSettings, record: StageRecord,
+                  device) -> list[FitResult]:
+    """The pose search of every exemplar (at ``scale_mean``) on one candidate target, the
+    exemplars searched together; one fit per exemplar, in their order."""
     from recon.optimize.state import Placed
 
-    v, faces = _mesh(exemplar, device)
+    meshes = []
+    for exemplar in exemplars:
+        v, faces = _mesh(exemplar, device)
+        meshes.append((v * scale_mean, faces))
     keep = cand.eta if settings.use_eta else None
-    found = pose_search(v * scale_mean, faces, cand.target, keep, visible, camera,
-                        settings.search)
-    record.add({"fit_loss": found.loss})
-    uvl = Placed.project(found.translation, (camera.f, camera.cx, camera.cy))
-    return FitResult(exemplar.name, cand, found.rotation, uvl, math.log(scale_mean),
-                     found.loss, found.iou)
+    if settings.pruned is None:
+        found = pose_search_meshes(meshes, cand.target, keep, visible, camera, settings.search)
+    else:
+        found = pruned_pose_search(meshes, cand.target, keep, visible, camera, settings.search,
+                                   settings.pruned)
+    out = []
+    for exemplar, f in zip(exemplars, found, strict=True):
+        record.add({"fit_loss": f.loss})
+        uvl = Placed.project(f.translation, (camera.f, camera.cx, camera.cy))
+        out.append(FitResult(exemplar.name, cand, f.rotation, uvl, math.log(scale_mean),
+                             f.loss, f.iou))
+    return out
 
 
 def fit_candidates(category: str, exemplars, candidates: list[Candidate],
@@ -109,8 +127,8 @@ def fit_candidates(category: str, exemplars, candidates: list[Candidate],
             for f in fits:
                 record.add({"fit_loss": f.loss})
         else:
-            fits = [fit_one(ex, cand, visible, camera, scale_mean, settings, record, device)
-                    for ex in exemplars[: settings.exemplars]]
+            fits = fit_exemplars(exemplars[: settings.exemplars], cand, visible, camera,
+                                 scale_mean, settings, record, device)
             searched[key] = fits
         out.append(choose_fit(fits, settings.subset_rule))
     if not out:

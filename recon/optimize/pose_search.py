@@ -16,16 +16,25 @@ the sums counted at a ``reference_resolution`` crop (``a`` = the area of a rende
 there; ``recon.losses.silhouette``), the off-screen penalty on the full image
 (``recon.losses.offscreen_penalty``). The hypothesis with the lowest loss at its last step
 wins. The size stays the category's prior mean (an intrinsic scale the joint stage refines).
+
+Several meshes fitted to one target (a category's exemplars) share its crop: their
+hypotheses are rendered together, one render per step (``pose_search_meshes``). Each
+hypothesis is refined on its own loss alone (Adam is elementwise, each rendered layer
+independent), so this gives each mesh the result of its own search, within float rounding.
+The box fit uses the mesh's convex-hull vertices only: a projected box's extremes lie on
+them (perspective projection maps the hull onto the projections' hull), the same boxes.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 import roma
 import torch
+from scipy.spatial import ConvexHull, QhullError
 from torch import Tensor
 
 from recon.losses import edge_chamfer, edge_distance_transform, offscreen_penalty, silhouette_l2
@@ -122,20 +131,83 @@ class SearchCrop:
         self.box = mask_bbox(target)
 
 
-def search_losses(world: Tensor, faces: Tensor, crop: SearchCrop, full: Camera,
-                  settings: PoseSearchSettings) -> Tensor:
-    """(B,) the search loss of B placed copies of one mesh, world: (B, V, 3)."""
-    out = render_meshes(world, faces, crop.camera, settings=RenderSettings(), with_depth=False)
-    b = world.shape[0]
+def hull_vertices(vertices: Tensor) -> Tensor:
+    """(H, 3) the vertices of ``vertices`` (V, 3) on their convex hull (all of them when the
+    mesh is flat or too small for a hull): enough for every projected box of the mesh."""
+    points = vertices.detach().cpu().double().numpy()
+    try:
+        index = np.sort(ConvexHull(points).vertices)
+    except (QhullError, ValueError):
+        return vertices
+    return vertices[torch.as_tensor(index, device=vertices.device)]
+
+
+def search_losses(worlds: Sequence[Tensor], faces: Sequence[Tensor], crop: SearchCrop,
+                  full: Camera, settings: PoseSearchSettings) -> Tensor:
+    """(sum B_i,) the search loss of the placed copies of several meshes rendered together,
+    worlds[i]: (B_i, V_i, 3) copies of the mesh with ``faces[i]``."""
+    vertex_list = [v for w in worlds for v in w.unbind(0)]
+    face_list = [f for w, f in zip(worlds, faces, strict=True) for _ in range(len(w))]
+    out = render_meshes(vertex_list, face_list, crop.camera, settings=RenderSettings(),
+                        with_depth=False)
+    b = len(vertex_list)
     target = crop.target.expand(b, -1, -1)
     keep = None if crop.keep is None else crop.keep.expand(b, -1, -1)
     loss = silhouette_l2(out.silhouette, target, keep, normalise="sum", pixel_area=crop.area)
     if settings.edge_weight > 0:
         loss = loss + settings.edge_weight * edge_chamfer(
             out.silhouette, crop.dt, keep, crop.kernel, normalise="sum", pixel_area=crop.area)
-    K = torch.as_tensor(full.K, dtype=world.dtype, device=world.device)
-    off = offscreen_penalty(world, K, full.width, full.height, reduction="none")
-    return loss + settings.offscreen_weight * off  # (B,)
+    K = torch.as_tensor(full.K, dtype=worlds[0].dtype, device=worlds[0].device)
+    off = torch.cat([offscreen_penalty(w, K, full.width, full.height, reduction="none")
+                     for w in worlds])
+    return loss + settings.offscreen_weight * off  # (sum B_i,)
+
+
+def placed(R: Tensor, vertices: Tensor, t: Tensor) -> Tensor:
+    """(B, V, 3) the mesh rotated by each R (B, 3, 3) and moved by each t (B, 3)."""
+    return torch.einsum("bij,vj->bvi", R, vertices) + t[:, None]
+
+
+def initial_translations(R0: Tensor, hull: Tensor, crop: SearchCrop, camera: Camera) -> Tensor:
+    """(B, 3) PHOSA's per-rotation box fit of the mesh (its hull vertices) to the target."""
+    with torch.no_grad():
+        return box_translation(torch.einsum("bij,vj->bvi", R0, hull), crop.box, camera)
+
+
+def refine_hypotheses(meshes: Sequence[tuple[Tensor, Tensor]], R0: Sequence[Tensor],
+                      t0: Sequence[Tensor], crop: SearchCrop, camera: Camera,
+                      settings: PoseSearchSettings, iterations: int
+                      ) -> list[tuple[Tensor, Tensor, Tensor]]:
+    """``iterations`` Adam steps on every mesh's hypotheses (R0[i] (B_i, 3, 3), t0[i]
+    (B_i, 3)), all rendered together; per mesh the loss (B_i,), R and t of its hypotheses at
+    their last step (before its update, as PHOSA keeps them; no steps: as they are)."""
+    sizes = [len(r) for r in R0]
+    vertices = [v for v, _ in meshes]
+    faces = [f for _, f in meshes]
+
+    def split(x: Tensor) -> list[Tensor]:
+        return list(torch.split(x, sizes))
+
+    if iterations == 0:
+        with torch.no_grad():
+            loss = search_losses([placed(r, v, t) for r, v, t in zip(R0, vertices, t0,
+                                                                         strict=True)],
+                                 faces, crop, camera, settings)
+        return list(zip(split(loss), R0, t0, strict=True))
+    r6 = matrix_to_rot6d(torch.cat(list(R0))).clone().requires_grad_(True)
+    t = torch.cat(list(t0)).clone().requires_grad_(True)
+    opt = torch.optim.Adam([r6, t], lr=settings.lr)
+    last = None
+    for _ in range(iterations):
+        opt.zero_grad(set_to_none=True)
+        R = rot6d_to_matrix(r6)
+        worlds = [placed(r, v, tt) for r, v, tt in zip(split(R), vertices, split(t),
+                                                        strict=True)]
+        loss = search_losses(worlds, faces, crop, camera, settings)
+        last = (loss.detach().clone(), R.detach().clone(), t.detach().clone())
+        loss.sum().backward()
+        opt.step()
+    return list(zip(*(split(x) for x in last), strict=True))
 
 
 def soft_iou(world: Tensor, faces: Tensor, crop: SearchCrop) -> float:
@@ -149,39 +221,45 @@ def soft_iou(world: Tensor, faces: Tensor, crop: SearchCrop) -> float:
         return float(inter / union) if float(union) > 0 else 0.0
 
 
+def best_hypothesis(found: tuple[Tensor, Tensor, Tensor]) -> tuple[float, Tensor, Tensor]:
+    """The lowest-loss hypothesis of (losses (B,), R (B, 3, 3), t (B, 3))."""
+    k = int(torch.argmin(found[0]))
+    return float(found[0][k]), found[1][k], found[2][k]
+
+
+def pose_search_meshes(meshes: Sequence[tuple[Tensor, Tensor]], target: np.ndarray,
+                       keep: np.ndarray | None, visible: np.ndarray, camera: Camera,
+                       settings: PoseSearchSettings) -> list[SearchResult]:
+    """Per mesh (vertices (V_i, 3) at the size to fit, faces), the best of
+    ``settings.hypotheses`` refined random rotations for ``target`` (H, W) bool, counting
+    ``keep``'s pixels (None: all); ``visible``: the detected mask (the crop covers it too).
+    The meshes' hypotheses share each render (module docstring)."""
+    device = meshes[0][0].device
+    crop = SearchCrop(target, keep, visible, camera, settings, device)
+    rotations = random_rotations(settings.hypotheses, settings.seed).to(device)
+    hulls = [hull_vertices(v) for v, _ in meshes]
+    best = [(math.inf, None, None)] * len(meshes)
+    for start in range(0, settings.hypotheses, settings.batch):
+        R0 = rotations[start:start + settings.batch]
+        t0 = [initial_translations(R0, h, crop, camera) for h in hulls]
+        found = refine_hypotheses(meshes, [R0] * len(meshes), t0, crop, camera, settings,
+                                  settings.iterations)
+        for i, f in enumerate(found):
+            candidate = best_hypothesis(f)
+            if candidate[0] < best[i][0]:
+                best[i] = candidate
+    return [finish(mesh, b, crop) for mesh, b in zip(meshes, best, strict=True)]
+
+
+def finish(mesh: tuple[Tensor, Tensor], best: tuple[float, Tensor, Tensor],
+           crop: SearchCrop) -> SearchResult:
+    """The winning hypothesis as a result, with its soft IoU."""
+    (vertices, faces), (loss, R, t) = mesh, best
+    return SearchResult(loss, R, t, soft_iou(vertices @ R.T + t, faces, crop))
+
+
 def pose_search(vertices: Tensor, faces: Tensor, target: np.ndarray, keep: np.ndarray | None,
                 visible: np.ndarray, camera: Camera, settings: PoseSearchSettings
                 ) -> SearchResult:
-    """The best of ``settings.hypotheses`` refined random rotations of one mesh (vertices
-    (V, 3) at the size to fit) for ``target`` (H, W) bool, counting ``keep``'s pixels (None:
-    all); ``visible``: the detected mask (the crop covers it too)."""
-    device = vertices.device
-    crop = SearchCrop(target, keep, visible, camera, settings, device)
-    rotations = random_rotations(settings.hypotheses, settings.seed).to(device)
-    best = (math.inf, None, None)
-    for start in range(0, settings.hypotheses, settings.batch):
-        R0 = rotations[start:start + settings.batch]
-        with torch.no_grad():
-            t0 = box_translation(torch.einsum("bij,vj->bvi", R0, vertices), crop.box, camera)
-        r6 = matrix_to_rot6d(R0).clone().requires_grad_(True)
-        t = t0.clone().requires_grad_(True)
-        opt = torch.optim.Adam([r6, t], lr=settings.lr)
-        last = None
-        for _ in range(settings.iterations):
-            opt.zero_grad(set_to_none=True)
-            R = rot6d_to_matrix(r6)
-            world = torch.einsum("bij,vj->bvi", R, vertices) + t[:, None]
-            loss = search_losses(world, faces, crop, camera, settings)
-            last = (loss.detach().clone(), R.detach().clone(), t.detach().clone())
-            loss.sum().backward()
-            opt.step()
-        if last is None:  # no steps: the initial hypotheses as they are
-            with torch.no_grad():
-                world = torch.einsum("bij,vj->bvi", R0, vertices) + t0[:, None]
-                last = (search_losses(world, faces, crop, camera, settings), R0, t0)
-        k = int(torch.argmin(last[0]))
-        if float(last[0][k]) < best[0]:
-            best = (float(last[0][k]), last[1][k], last[2][k])
-    loss, R, t = best
-    iou = soft_iou(vertices @ R.T + t, faces, crop)
-    return SearchResult(loss, R, t, iou)
+    """``pose_search_meshes`` for one mesh."""
+    return pose_search_meshes([(vertices, faces)], target, keep, visible, camera, settings)[0]
