@@ -168,6 +168,17 @@ class IouSubsetExtra:
 
 
 @dataclass
+class PrunedSearchExtra:
+    """Object stage: every starting rotation scored with one forward render, only the
+    ``survivors`` best refined (``recon.optimize.pruned_search``)."""
+
+    enabled: bool = False
+    hypotheses: int = MISSING  # rotations scored (PHOSA's draw)
+    survivors: int = MISSING  # the best-scoring refined, per exemplar
+    iterations: int = MISSING  # Adam steps on them
+
+
+@dataclass
 class OccluderOrderExtra:
     """Joint stage: an object whose chosen occluder subset removed people first slides back
     along its viewing rays until it lies ``margin`` metres behind them where they overlap
@@ -176,6 +187,36 @@ class OccluderOrderExtra:
     enabled: bool = False
     margin: float = MISSING
     quantile: float = MISSING
+
+
+@dataclass
+class GroundPlaneExtra:
+    """Joint stage: a support plane fitted robustly to the standing people's soles and the
+    resting objects' support points (``recon.extras.ground_plane``); before the steps every
+    instance judged on it slides along its viewing rays onto it, weighted by its depth
+    uncertainty (``recon.extras.ground_support``); during them ``weight`` x sum (log k /
+    sigma)^2 keeps it there."""
+
+    enabled: bool = False
+    people_sigma: float = MISSING  # a regressed person's relative depth uncertainty
+    object_sigma: float = MISSING  # a silhouette-fitted object's
+    gate: float = MISSING  # inlier test after the robust fit, standard deviations
+    objects: bool = MISSING  # resting objects join the fit and are placed
+    weight: float = MISSING
+
+
+@dataclass
+class ContactEvidenceExtra:
+    """Joint stage: person-object contacts decided once from the image (2D part boxes, the
+    person's mask, the occluder subsets; ``recon.extras.contact_evidence``) and a robust
+    part-to-part loss on them in place of PHOSA's centroid terms (inter, inter_part)."""
+
+    enabled: bool = False
+    weight: float = MISSING
+    delta: float = MISSING  # pseudo-Huber scale (m)
+    expansion: float = MISSING  # both part boxes grown by 1 + expansion
+    min_overlap: float = MISSING  # of the smaller box
+    min_visible: float = MISSING  # of the body part's projected vertices in the person's mask
 
 
 @dataclass
@@ -189,7 +230,10 @@ class Extras:
     human_scale_prior: HumanScalePriorExtra = field(default_factory=HumanScalePriorExtra)
     depth_prior: DepthPriorExtra = field(default_factory=DepthPriorExtra)
     iou_subset: IouSubsetExtra = field(default_factory=IouSubsetExtra)
+    pruned_search: PrunedSearchExtra = field(default_factory=PrunedSearchExtra)
     occluder_order: OccluderOrderExtra = field(default_factory=OccluderOrderExtra)
+    ground_plane: GroundPlaneExtra = field(default_factory=GroundPlaneExtra)
+    contact_evidence: ContactEvidenceExtra = field(default_factory=ContactEvidenceExtra)
 
 
 @dataclass

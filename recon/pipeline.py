@@ -42,6 +42,7 @@ from recon.pipeline_parts import (
 )
 from recon.scene import Camera, Scene
 from recon.stage_cache import run_stage
+from recon.track.extras_log import log_contacts, log_ground_plane
 
 log = logging.getLogger(__name__)
 
@@ -241,6 +242,10 @@ def _log_outcome(tracker, inp: SceneInput, init: Scene, stages: list[StageRecord
             tracker.log_text(f"stages/{record.name}/depth_search",
                              f"depth search before stage {record.name}: chosen depth factors "
                              f"{chosen}", static=True)
+        if "ground_plane" in meta:
+            log_ground_plane(tracker, record.name, meta["ground_plane"])
+        if "contacts" in meta:
+            log_contacts(tracker, record.name, meta["contacts"])
 
 
 def _log_detections(tracker, detections) -> None:

@@ -28,7 +28,7 @@ from recon.optimize.common import IterationCallback, StageRecord, Timer
 from recon.optimize.state import ObjectFit, Person
 
 _PERSON_PARAMS = ("omega", "dt", "log_s")
-_METHOD_CODE = ("optimize", "losses", "render", "perception", "bodies", "objects")
+_METHOD_CODE = ("optimize", "losses", "render", "perception", "bodies", "objects", "extras")
 
 
 @lru_cache(maxsize=1)

@@ -7,11 +7,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from recon.extras.ground_support import GroundSettings
 from recon.optimize.humans import HumanStageSettings
 from recon.optimize.joint import JointStageSettings
 from recon.optimize.joint_loss import LossSettings
 from recon.optimize.objects import ObjectStageSettings
 from recon.optimize.pose_search import PoseSearchSettings
+from recon.optimize.pruned_search import PrunedSearchSettings
 
 
 @dataclass(frozen=True)
@@ -53,9 +55,15 @@ def object_settings(cfg) -> ObjectStageSettings:
         edge_power=float(s.edge_power), reference_resolution=int(s.reference_resolution),
         resolution=int(s.resolution), crop_expansion=float(cfg.render.crop_expansion),
         seed=int(cfg.optim.seed))
+    pruned = None
+    if _on(cfg, "pruned_search"):
+        p = cfg.method.extras.pruned_search
+        pruned = PrunedSearchSettings(hypotheses=int(p.hypotheses), survivors=int(p.survivors),
+                                      iterations=int(p.iterations))
     return ObjectStageSettings(search=search, exemplars=int(ob.exemplars),
                                use_eta=bool(ob.eta),
-                               subset_rule="iou" if _on(cfg, "iou_subset") else "loss")
+                               subset_rule="iou" if _on(cfg, "iou_subset") else "loss",
+                               pruned=pruned)
 
 
 def _loss_base(cfg) -> dict:
@@ -94,7 +102,8 @@ def human_settings(cfg) -> HumanStageSettings:
 
 def joint_settings(cfg) -> JointStageSettings:
     """PHOSA's joint stage with the terms the method's ``terms`` switch on, and ours' extras
-    (pair_depth, depth_prior, reprojection, collision_ramp, depth_search, occluder_order)."""
+    (pair_depth, depth_prior, reprojection, collision_ramp, depth_search, occluder_order,
+    ground_plane, contact_evidence: its part-to-part loss replaces inter and inter_part)."""
     j, ex = cfg.method.joint, cfg.method.extras
     terms = {t for t, on in j.terms.items() if on}
     extra = {}
@@ -108,8 +117,24 @@ def joint_settings(cfg) -> JointStageSettings:
     if _on(cfg, "reprojection"):
         terms.add("reprojection")
         extra["reprojection"] = float(ex.reprojection.joint)
+    if _on(cfg, "ground_plane"):
+        terms.add("ground")
+        extra["ground"] = float(ex.ground_plane.weight)
+    if _on(cfg, "contact_evidence"):
+        terms = (terms - {"inter", "inter_part"}) | {"contact"}
+        extra.update(contact=float(ex.contact_evidence.weight),
+                     contact_delta=float(ex.contact_evidence.delta))
     loss = LossSettings(terms=frozenset(terms), **_loss_base(cfg), **extra)
     steps = {}
+    if _on(cfg, "ground_plane"):
+        g = ex.ground_plane
+        steps["ground"] = GroundSettings(float(g.people_sigma), float(g.object_sigma),
+                                         float(g.gate), bool(g.objects))
+    if _on(cfg, "contact_evidence") or _on(cfg, "ground_plane"):
+        # the ground plane reads who rests on an object from the same decisions
+        c = ex.contact_evidence
+        steps["contact_decision"] = (float(c.expansion), float(c.min_overlap),
+                                     float(c.min_visible))
     if _on(cfg, "collision_ramp"):
         steps["collision_ramp"] = float(ex.collision_ramp.factor)
     if _on(cfg, "depth_search"):

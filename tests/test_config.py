@@ -98,6 +98,8 @@ def test_ours_is_the_paper_with_every_extra_switched_on():
     assert o.joint.occluder_order and (o.joint.occluder_margin, o.joint.occluder_quantile) == \
         (0.1, 0.9)
     assert o.objects.subset_rule == "iou"
+    assert p.objects.pruned is None and (o.objects.pruned.hypotheses, o.objects.pruned.iterations) \
+        == (p.objects.search.hypotheses, p.objects.search.iterations)  # PHOSA's draw and steps
 
 
 def test_the_paper_is_phosa_plus_its_additions():
@@ -132,6 +134,10 @@ def test_the_paper_is_phosa_plus_its_additions():
     ("no_depth_prior", lambda s: s.joint.loss.depth_prior == 0.0),
     ("no_occluder_order", lambda s: not s.joint.occluder_order),
     ("no_iou_subset", lambda s: s.objects.subset_rule == "loss"),
+    ("no_pruned_search", lambda s: s.objects.pruned is None),
+    ("no_ground_plane", lambda s: s.joint.ground is None and "ground" not in s.joint.loss.terms),
+    ("no_contact_evidence", lambda s: "contact" not in s.joint.loss.terms
+     and {"inter", "inter_part"} <= s.joint.loss.terms),
 ])
 def test_each_extra_ablation_turns_off_only_its_extra(ablation, check):
     from dataclasses import asdict
@@ -139,7 +145,8 @@ def test_each_extra_ablation_turns_off_only_its_extra(ablation, check):
     full = _settings()
     ablated = _settings([f"ablation={ablation}"])
     assert check(ablated) and not check(full)
-    stages = ("humans", "joint") if ablation != "no_iou_subset" else ("objects",)
+    object_stage = ("no_iou_subset", "no_pruned_search")
+    stages = ("humans", "joint") if ablation not in object_stage else ("objects",)
     changed = {stage for stage in ("humans", "joint", "objects")
                if asdict(getattr(full, stage)) != asdict(getattr(ablated, stage))}
     assert changed <= set(stages)

@@ -153,9 +153,7 @@ def test_standing_people_land_on_the_plane_and_the_rider_stays(body_model):
     people = [_person(body_model, "standing", *spots[i], k, i, camera) for i, k in errors.items()]
     rider = _person(body_model, "riding", 0.9, 5.5, 1.0, "rider", camera)
     rider.t0 = rider.t0 - torch.tensor(_normal().tolist(), dtype=torch.float32) * 0.35
-    st = GroundSettings(people_sigma=0.06, object_sigma=0.2, gate=3.0,
-                        standing_leg_fraction=0.45, up_sigma_deg=5.0, tilt_sigma_deg=(20.0, 5.0),
-                        sole_band_px=6.0, sole_band_fraction=0.08)
+    st = GroundSettings(people_sigma=0.06, object_sigma=0.2, gate=3.0)
     before = {p.id: abs(math.log(float(p.log_s.exp()))) for p in people}
     rec = place_on_ground(people + [rider], [], camera, st, supported=set())
     assert rec.plane is not None
@@ -168,3 +166,54 @@ def test_standing_people_land_on_the_plane_and_the_rider_stays(body_model):
     # ray, so each moves about half way (0.26 -> 0.15 in sum |log k| here)
     assert sum(after.values()) < 0.65 * sum(before.values()), (before, after)
     assert float(rider.log_s) == 0.0
+
+
+def test_ours_joint_stage_places_people_on_the_plane_and_records_it(body_model):
+    import dataclasses
+
+    from recon.config import compose_config
+    from recon.optimize.joint import optimise_joint
+    from recon.pipeline_parts import grids_for_people, stage_settings
+    from recon.scene import Camera
+
+    camera = Camera.default(640, 480)
+    errors = {"h0": 1.08, "h1": 0.94, "h2": 0.93}
+    spots = {"h0": (-1.2, 5.0), "h1": (0.4, 6.0), "h2": (1.5, 7.5)}
+    people = [_person(body_model, "standing", *spots[i], k, i, camera) for i, k in errors.items()]
+    settings = dataclasses.replace(stage_settings(compose_config(["tracker=none"])).joint,
+                                   iterations=1)
+    assert settings.ground is not None and "ground" in settings.loss.terms
+    record = optimise_joint(people, [], grids_for_people(people, None), [], camera, settings)
+    meta = record.meta["ground_plane"]
+    assert set(meta["moved"]) == set(errors)
+    assert all("standing; on the plane" in meta["decisions"][i] for i in errors)
+    assert abs(meta["height"] - HEIGHT) < 0.1 and len(meta["supports"]) == 3
+    assert "ground" in record.history
+
+
+def test_the_recording_shows_the_plane_and_the_decisions():
+    from recon.track.extras_log import log_contacts, log_ground_plane
+
+    class Tracker:
+        def __init__(self):
+            self.meshes, self.texts = {}, {}
+
+        def log_static_mesh(self, path, vertices, faces, colour=None):
+            self.meshes[path] = (vertices, faces)
+
+        def log_text(self, path, text, static=False):
+            self.texts[path] = text
+
+    t = Tracker()
+    meta = {"normal": _normal().tolist(), "height": HEIGHT, "pitch_roll": [PITCH, ROLL],
+            "supports": _on_plane([(0.0, 5.0)]).tolist(), "decisions": {"h0": "standing"},
+            "moved": {"h0": 1.02}}
+    log_ground_plane(t, "joint", meta)
+    v, f = t.meshes["stages/joint/ground_plane"]
+    plane = Plane(_normal(), HEIGHT)
+    assert float(plane.heights(torch.as_tensor(v)).abs().max()) < 1e-9
+    a, b, c = (torch.as_tensor(v[i]) for i in f[0])
+    assert float(torch.linalg.cross(b - a, c - a) @ _normal()) > 0  # faces up
+    assert "pitch 11.0 deg" in t.texts["stages/joint/ground_plane/decisions"]
+    log_contacts(t, "joint", [["h0", "o1", "right_palm", "handle", 0.9]])
+    assert "h0 right_palm - o1 handle" in t.texts["stages/joint/contacts"]

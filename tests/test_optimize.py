@@ -349,8 +349,9 @@ def test_candidates_with_the_same_target_are_searched_once_with_the_same_result(
                              with_depth=False).coverage[0].numpy()
     eta = np.ones_like(mask)
     eta[:, :300] = False
-    settings = dataclasses.replace(_ours().objects, exemplars=1, search=dataclasses.replace(
-        _ours().objects.search, hypotheses=16, batch=16, iterations=3, lr=0.01))
+    settings = dataclasses.replace(  # the full search (ours prunes it)
+        _ours().objects, exemplars=1, pruned=None, search=dataclasses.replace(
+            _ours().objects.search, hypotheses=16, batch=16, iterations=3, lr=0.01))
     calls = []
     search = objects.pose_search_meshes
     monkeypatch.setattr(objects, "pose_search_meshes",

@@ -12,6 +12,7 @@ import pytest
 import roma
 import torch
 
+from recon.errors import ReconError
 from recon.objects import load_library
 from recon.optimize.pose_search import (
     box_translation,
@@ -80,3 +81,70 @@ def test_the_hulls_box_fit_is_the_meshs():
 def test_a_flat_mesh_keeps_every_vertex_for_its_box():
     square = torch.tensor([[0.0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]])
     assert torch.equal(hull_vertices(square), square)
+
+
+def test_the_pruned_search_is_the_full_search_once_the_winner_survives():
+    """Score the starts, refine every hypothesis as the full search does; the pruned search
+    keeping just enough of the best starts to include the winner gives the full search's
+    fit, and keeping all of them is the full search."""
+    from recon.optimize.pose_search import (
+        SearchCrop,
+        hull_vertices,
+        initial_translations,
+        refine_hypotheses,
+    )
+    from recon.optimize.pruned_search import (
+        PrunedSearchSettings,
+        pruned_pose_search,
+        score_hypotheses,
+    )
+
+    meshes = _meshes()
+    mask, eta = _target(meshes[0])
+    s = dataclasses.replace(_search(), batch=60)  # one batch: the full search refines all 60
+    full = pose_search_meshes(meshes, mask, eta, mask, CAM, s)
+    crop = SearchCrop(mask, eta, mask, CAM, s, "cpu")
+    R0 = random_rotations(s.hypotheses, s.seed)
+    t0 = [initial_translations(R0, hull_vertices(v), crop, CAM) for v, _ in meshes]
+    scores = score_hypotheses(meshes, R0, t0, crop, CAM, s)
+    final = refine_hypotheses(meshes, [R0] * 2, t0, crop, CAM, s, s.iterations)
+    for i, mesh in enumerate(meshes):
+        winner = int(torch.argmin(final[i][0]))
+        # the full search keeps its lowest last-step loss
+        assert float(final[i][0][winner]) == pytest.approx(full[i].loss, rel=1e-6)
+        rank = int((scores[i] < scores[i][winner]).sum())
+        needed = PrunedSearchSettings(s.hypotheses, rank + 1, s.iterations)
+        for survivors in (needed, PrunedSearchSettings(s.hypotheses, s.hypotheses,
+                                                       s.iterations)):
+            got = pruned_pose_search([mesh], mask, eta, mask, CAM, s, survivors)[0]
+            assert got.loss == pytest.approx(full[i].loss, rel=1e-6)
+            assert torch.allclose(got.rotation, full[i].rotation, atol=1e-5)
+            assert torch.allclose(got.translation, full[i].translation, atol=1e-5)
+
+
+def test_the_pruned_searchs_scores_are_the_first_steps_losses():
+    from recon.optimize.pose_search import SearchCrop, hull_vertices, initial_translations
+    from recon.optimize.pruned_search import score_hypotheses
+
+    meshes = _meshes()
+    mask, eta = _target(meshes[0])
+    s = _search()
+    crop = SearchCrop(mask, eta, mask, CAM, s, "cpu")
+    R0 = random_rotations(s.hypotheses, s.seed)
+    t0 = [initial_translations(R0, hull_vertices(v), crop, CAM) for v, _ in meshes]
+    scores = score_hypotheses(meshes, R0, t0, crop, CAM, s)
+    start = pose_search_meshes(meshes, mask, eta, mask, CAM,
+                               dataclasses.replace(s, iterations=0))
+    for i in range(2):
+        assert float(scores[i].min()) == pytest.approx(start[i].loss, rel=1e-6)
+        assert scores[i].shape == (s.hypotheses,)
+
+
+@pytest.mark.parametrize("field, value", [("survivors", 0), ("survivors", 61),
+                                          ("hypotheses", 0), ("iterations", -1)])
+def test_bad_pruned_settings_name_their_field(field, value):
+    from recon.optimize.pruned_search import PrunedSearchSettings
+
+    values = {"hypotheses": 60, "survivors": 8, "iterations": 5, field: value}
+    with pytest.raises(ReconError, match=f"'{field}'"):
+        PrunedSearchSettings(**values)

@@ -15,10 +15,21 @@
 # - human_scale_prior: a scale prior on people in the human stage;
 # - depth_prior (recon.losses.depth_prior): in the joint stage, sum_i ((log z_i - log z_i0) /
 #   sigma_i)^2: people sigma = people_sigma, objects their category's relative size spread;
+# - pruned_search (recon.optimize.pruned_search): the object pose search scores each of
+#   PHOSA's `hypotheses` starting rotations with one forward render and refines only the
+#   `survivors` best of each exemplar by PHOSA's `iterations` steps (the same fit as the full
+#   search whenever its winner starts among them);
 # - iou_subset (recon.optimize.subset_rule): the occluder subset whose fit has the best soft
 #   IoU with its own target wins, not the lowest L_occ-sil (benchmarks/occlusion.py);
 # - occluder_order (recon.optimize.occluder_order): an object whose chosen subset removed
-#   people slides back along its viewing rays until it lies `margin` m behind them.
+#   people slides back along its viewing rays until it lies `margin` m behind them;
+# - ground_plane (recon.extras.ground_plane, ground_support): a support plane fitted robustly
+#   to standing people's soles and resting objects' wheels / legs; whoever the evidence puts
+#   on it (pose, soles seen, no object under them, the residual inside `gate` sigmas) slides
+#   along its viewing rays onto it, weighted by its depth uncertainty; a term keeps it there;
+# - contact_evidence (recon.extras.contact_evidence): person-object part contacts decided once
+#   from 2D part boxes, masks and the occluder subsets; a pseudo-Huber part-to-part loss on
+#   them replaces PHOSA's centroid terms (inter, inter_part).
 # The values below were chosen on the earlier re-implementation of the paper (synth-v1 and
 # synth-v2's tuning splits, figures in the comments); on the paper built on PHOSA's release
 # they are kept as they were, not re-tuned.
@@ -56,9 +67,28 @@ extras:
     # chosen on synth-v2's tuning split: 0.1 / 0.3 / 0.8 gave people's error 0.376 / 0.371 /
     # 0.433 m, per-vertex 0.438 / 0.432 / 0.495 m (benchmarks/method_suite.py --suite .../tune)
     people_sigma: 0.3
+  pruned_search:
+    enabled: true
+    hypotheses: 2000  # PHOSA's draw, each scored once
+    survivors: 32  # chosen on synth-v3's tuning split (benchmarks/pruned_search.py)
+    iterations: 50  # PHOSA's steps
   iou_subset:
     enabled: true
   occluder_order:
     enabled: true
     margin: 0.1  # tune-occluded: 0 / 0.1 / 0.2 / 0.3 gave centroid 0.663 / 0.656 / 0.687 / 0.707 m
     quantile: 0.9  # tune-occluded at margin 0.1: 0.5 / 0.9 / 1.0 gave 0.697 / 0.656 / 0.702 m
+  ground_plane:
+    enabled: true
+    people_sigma: 0.06  # the regressor's depth error (synth-v2's calibration: ~6 %)
+    object_sigma: 0.2  # a silhouette-fitted object's: its category's real size spread
+    gate: 3.0
+    objects: true
+    weight: 1.0
+  contact_evidence:
+    enabled: true
+    weight: 100.0
+    delta: 0.05
+    expansion: 0.2
+    min_overlap: 0.3
+    min_visible: 0.3

@@ -170,3 +170,21 @@ def part_contact_loss(a: Tensor, b: Tensor, delta: float = 0.05,
     """() the contact loss of a body part's vertices a (A, 3) and an object part's b (B, 3)
     (camera frame, metres): pseudo-Huber of their soft-min distance."""
     return pseudo_huber(soft_min_distance(a, b, temperature), delta)
+
+
+def scene_contact_loss(contacts: Sequence[Contact], people: Sequence[Tensor],
+                       person_parts: Sequence[dict[str, Tensor]], objects: Sequence[Tensor],
+                       object_parts: Sequence[dict[str, Tensor]], delta: float) -> Tensor:
+    """() sum over decided (person, object) pairs of the mean ``part_contact_loss`` over
+    their part pairs. people / objects: (V, 3) camera-frame vertices; person_parts /
+    object_parts: {part: (n,) vertex ids} of each (WHOLE: every vertex)."""
+    pairs: dict[tuple[int, int], list[Tensor]] = {}
+    for c in contacts:
+        body = people[c.person][person_parts[c.person][c.body_part]]
+        verts = objects[c.obj]
+        part = verts if c.object_part == WHOLE else verts[object_parts[c.obj][c.object_part]]
+        pairs.setdefault((c.person, c.obj), []).append(part_contact_loss(body, part, delta))
+    total = [torch.stack(v).mean() for v in pairs.values()]
+    if not total:
+        return (list(people) + list(objects))[0].sum() * 0.0
+    return torch.stack(total).sum()

@@ -232,3 +232,16 @@ def plane_contact_loss(points: Tensor, plane: Plane, sigma: Tensor) -> Tensor:
     down = -(points @ n)
     r = math.log(plane.height) - torch.log(down.clamp(min=1e-6))
     return ((r / sigma.to(points)) ** 2).sum()
+
+
+def plane_patch(plane: Plane, centre: Tensor, half: float) -> tuple[Tensor, Tensor]:
+    """A square of the plane, 2 * half m on a side, around the foot of ``centre`` (3,) on it,
+    for pictures: vertices (4, 3), faces (2, 3) wound to face up."""
+    n = plane.normal.double()
+    c = centre.double() - plane.heights(centre.double()[None])[0] * n
+    a = torch.linalg.cross(n, torch.tensor([0.0, 0.0, 1.0], dtype=torch.float64))
+    a = a / a.norm()
+    b = torch.linalg.cross(a, n)
+    v = torch.stack([c + half * (sa * a + sb * b) for sa, sb in
+                     ((-1, -1), (1, -1), (1, 1), (-1, 1))])
+    return v, torch.tensor([[0, 2, 1], [0, 3, 2]])

@@ -4,7 +4,7 @@
 Candidates come from evidence, never from the current depths:
 
 - a person stands when the pose says so — the legs are extended (the soles lie at least
-  ``standing_leg_fraction`` of the body's height below the buttocks: ~0.49 standing,
+  ``STANDING_LEG_FRACTION`` of the body's height below the buttocks: ~0.49 standing,
   ~0.41 riding, ~0.34 sitting for anny's presets) and the lowest vertex is a foot — when the
   soles are seen (their pixel at the bottom of the person's visible mask, the mask not cut by
   the image's lower border), and when the image shows no support by an object (no buttocks
@@ -16,7 +16,11 @@ Candidates come from evidence, never from the current depths:
 
 The support point is the mean of the support vertices within ``SOLE_BAND`` of the lowest
 (a person's soles along its own body axis; an object's support parts along the plane's
-normal). The plane is fitted to people first (their depths are the better ones), then to
+normal). A person's evidence is where the regressor placed it (its rotation R0 and
+translation t0: the soles' pixel, the body's up direction); the human stage before this one
+moves people in 3D away from it, so the plane is fitted to the regressed soles and the
+person then slides along its current viewing rays until its current soles meet the plane.
+The plane is fitted to people first (their depths are the better ones), then to
 people and resting objects together; after the robust fit, a candidate whose residual is
 outside the gate is judged off the ground (a rider the pose missed, someone on a step) and
 stays where it is. Every inlier slides along its viewing rays by ``k = exp(lambda * r)``, its
@@ -48,28 +52,38 @@ SUPPORT_PARTS: dict[str, tuple[str, ...]] = {
 UPRIGHT_PARTS_AT_BOTTOM = 0.1  # support parts within this fraction of the extent of the bottom
 
 
+# Constants of the evidence (not tuned): anny's presets give leg fractions 0.49 standing and
+# walking, 0.41 riding, 0.34 sitting; the benchmark's regressor turns the body by 0.05 rad per
+# axis (about 4 degrees of tilt), real ones by 5-10; photos look down by any amount (synth:
+# 0-18 degrees) and are rarely rolled; a sole's pixel lies within a few pixels of the mask's
+# bottom row (the mask and the regressed body disagree by a few per cent of the height).
+STANDING_LEG_FRACTION = 0.45
+UP_SIGMA_DEG = 5.0
+TILT_SIGMA_DEG = (20.0, 5.0)  # pitch, roll
+SOLE_BAND_PX = 6.0
+SOLE_BAND_FRACTION = 0.08
+
+
 @dataclass(frozen=True)
 class GroundSettings:
     people_sigma: float  # relative depth uncertainty of a regressed person
     object_sigma: float  # ... of a silhouette-fitted object
     gate: float  # inlier test, standard deviations
-    standing_leg_fraction: float
-    up_sigma_deg: float  # standing people's up directions as evidence of the tilt
-    tilt_sigma_deg: tuple[float, float]  # prior spread of pitch and of roll
-    sole_band_px: float  # soles' pixel within this of the mask's bottom (px) ...
-    sole_band_fraction: float  # ... or this fraction of the mask's height
     objects: bool = True  # resting objects join the fit and are placed
 
 
 @dataclass
 class Support:
     """One candidate's support: instance index and kind, vertex ids in its own mesh (a
-    person's proxy, an object's exemplar), the point and its depth uncertainty."""
+    person's proxy, an object's exemplar), the point the plane is fitted to (a person's
+    where the regressor put it: the human stage moves people off their image evidence), the
+    point where the instance is now, and its depth uncertainty."""
 
     kind: str  # human | object
     index: int
     vertex_ids: Tensor  # (n,)
-    point: Tensor  # (3,) camera frame
+    point: Tensor  # (3,) camera frame, the evidence
+    current: Tensor  # (3,) camera frame, at the instance's current pose
     sigma: float
 
 
@@ -95,8 +109,7 @@ def _lowest(v: Tensor, ids: Tensor, down: Tensor) -> Tensor:
     return ids[depth >= depth.max() - SOLE_BAND]
 
 
-def _seen_at_bottom(point: Tensor, mask: np.ndarray | None, camera: Camera,
-                    st: GroundSettings) -> str | None:
+def _seen_at_bottom(point: Tensor, mask: np.ndarray | None, camera: Camera) -> str | None:
     """None when the point's pixel is at the bottom of the mask, else why not."""
     box = mask_bbox(mask) if mask is not None else None
     if box is None:
@@ -105,7 +118,7 @@ def _seen_at_bottom(point: Tensor, mask: np.ndarray | None, camera: Camera,
         return "cut by the image border"
     p = point.detach().double()
     v = camera.f * float(p[1] / p[2]) + camera.cy
-    band = max(st.sole_band_px, st.sole_band_fraction * (box[3] - box[1]))
+    band = max(SOLE_BAND_PX, SOLE_BAND_FRACTION * (box[3] - box[1]))
     if abs(v - box[3]) > band:
         return f"support pixel {v:.0f} not at the mask's bottom {box[3]:.0f}"
     return None
@@ -117,19 +130,21 @@ def person_support(k: int, p: Person, camera: Camera, st: GroundSettings,
     legs = leg_fraction(p.body_proxy, p.part_ids)
     feet = torch.cat([p.part_ids[n] for n in FOOT_PARTS])
     down = torch.tensor([0.0, 1.0, 0.0], dtype=p.body_proxy.dtype, device=p.body_proxy.device)
-    if legs < st.standing_leg_fraction:
+    if legs < STANDING_LEG_FRACTION:
         return None, None, f"not standing (legs {legs:.2f})"
     if int(p.body_proxy[:, 1].argmax()) not in set(feet.tolist()):
         return None, None, "feet not lowest"
     if k in supported:
         return None, None, "on an object"
     ids = _lowest(p.body_proxy, feet, down)
-    point = p.world("proxy")[ids].mean(0)
-    why = _seen_at_bottom(point, p.mask, camera, st)
+    regressed = (p.body_proxy[ids] @ p.R0.T + p.t0).mean(0)  # the regressor's placement
+    why = _seen_at_bottom(regressed, p.mask, camera)
     if why:
         return None, None, f"feet not seen ({why})"
-    up = -(p.rotation() @ down)
-    return Support("human", k, ids, point.detach(), st.people_sigma), up.detach(), "standing"
+    up = -(p.R0 @ down)
+    current = p.world("proxy")[ids].mean(0)
+    return (Support("human", k, ids, regressed.detach(), current.detach(), st.people_sigma),
+            up.detach(), "standing")
 
 
 def object_support(k: int, o: ObjectFit, camera: Camera, st: GroundSettings,
@@ -151,17 +166,17 @@ def object_support(k: int, o: ObjectFit, camera: Camera, st: GroundSettings,
     depth_ids = w[ids] @ down
     ids = ids[depth_ids >= depth_ids.max() - SOLE_BAND * float(torch.exp(o.pose.log_s))]
     point = w[ids].mean(0)
-    why = _seen_at_bottom(point, o.target, camera, st)
+    why = _seen_at_bottom(point, o.target, camera)
     if why:
         return None, f"support not seen ({why})"
-    return Support("object", k, ids, point, st.object_sigma), "resting"
+    return Support("object", k, ids, point, point, st.object_sigma), "resting"
 
 
 def _fit(supports: list[Support], ups: list[Tensor], st: GroundSettings):
     pts = torch.stack([s.point for s in supports]).double()
     sig = torch.tensor([s.sigma for s in supports], dtype=torch.float64)
     u = torch.stack(ups).double() if ups else None
-    return fit_ground_plane(pts, sig, u, st.up_sigma_deg, st.tilt_sigma_deg, st.gate)
+    return fit_ground_plane(pts, sig, u, UP_SIGMA_DEG, TILT_SIGMA_DEG, st.gate)
 
 
 def place_on_ground(people: list[Person], objects: list[ObjectFit], camera: Camera,
@@ -198,10 +213,11 @@ def place_on_ground(people: list[Person], objects: list[ObjectFit], camera: Came
             if not bool(fit.inliers[n]) or not math.isfinite(r):
                 rec.decisions[inst.id] += f"; off the plane (residual {r:+.3f})"
                 continue
-            k = math.exp(s.sigma ** 2 / (s.sigma ** 2 + spread ** 2) * r)
+            now = math.log(float(fit.plane.ray_factors(s.current[None].double())[0]))
+            k = math.exp(s.sigma ** 2 / (s.sigma ** 2 + spread ** 2) * now)
             _slide(inst, k)
             rec.moved[inst.id] = k
-            s.point = s.point * k
+            s.current = s.current * k
             rec.supports.append(s)
             rec.decisions[inst.id] += f"; on the plane, k = {k:.3f}"
     return rec

@@ -7,10 +7,11 @@ viewing rays) plus, where ``optimise_humans`` names it, their translation (the p
 person-person terms where the method's ``terms`` switch them on.
 
 Ours' extras run here too, each a setting switched by the method's ``extras``: before the
-steps the occluder order (``recon.optimize.occluder_order``) and the depth search
-(``recon.optimize.depth_search``); during them the collision ramp
-(``recon.optimize.collision_ramp``); the depth prior and the reprojection anchor are terms
-of the loss.
+steps the occluder order (``recon.optimize.occluder_order``), the contacts decided from the
+image (``recon.extras.contact_evidence``), the ground plane's placement
+(``recon.extras.ground_support``) and the depth search (``recon.optimize.depth_search``);
+during them the collision ramp (``recon.optimize.collision_ramp``); the depth prior, the
+reprojection anchor, the ground term and the part-to-part contacts are terms of the loss.
 """
 
 from __future__ import annotations
@@ -20,6 +21,8 @@ from dataclasses import dataclass
 import roma
 import torch
 
+from recon.extras.contact_evidence import decide_contacts, supported_people
+from recon.extras.ground_support import GroundRecord, GroundSettings, place_on_ground
 from recon.optimize.collision_ramp import collision_factor
 from recon.optimize.common import (
     IterationCallback,
@@ -62,6 +65,9 @@ class JointStageSettings:
     occluder_order: bool = False  # ours' occluder_order
     occluder_margin: float = 0.0
     occluder_quantile: float = 0.9
+    ground: GroundSettings | None = None  # ours' ground_plane (None: off)
+    # ours' contact decisions (expansion, min_overlap, min_visible); None: none decided
+    contact_decision: tuple[float, float, float] | None = None
 
 
 def weighted_sum(terms: dict[str, torch.Tensor], collision: float = 1.0,
@@ -85,8 +91,21 @@ def optimise_joint(people: list[Person], objects: list[ObjectFit], person_grids,
         record.meta["occluder_push"] = push_behind_occluders(
             people, objects, camera, loss_camera(camera, settings.loss.resolution),
             settings.occluder_margin, settings.occluder_quantile)
+    contacts = []
+    if settings.contact_decision is not None and people and objects:
+        K = torch.as_tensor(camera.K, dtype=torch.float32, device=device)
+        contacts = decide_contacts(people, objects, K, *settings.contact_decision)
+        record.meta["contacts"] = [[people[c.person].id, objects[c.obj].id, c.body_part,
+                                    c.object_part, c.overlap] for c in contacts]
+    ground = None
+    if settings.ground is not None:
+        # before the depth prior's anchor: the plane's depth is the evidence
+        ground = place_on_ground(people, objects, camera, settings.ground,
+                                 supported_people(contacts))
+        record.meta["ground_plane"] = ground_meta(ground)
     ev = JointEvidence(people, objects, person_grids, object_grids, camera, settings.loss,
                        device)
+    ev.ground, ev.contacts = ground, contacts if "contact" in settings.loss.terms else []
 
     def state_poses() -> tuple[list[Pose], list[Pose]]:
         return [person_pose(p) for p in people], [object_pose(o) for o in objects]
@@ -113,6 +132,17 @@ def optimise_joint(people: list[Person], objects: list[ObjectFit], person_grids,
     params.write_back()
     record.seconds = timer.seconds
     return record
+
+
+def ground_meta(rec: GroundRecord) -> dict:
+    """The plane (normal, camera height, pitch and roll in degrees), each instance's decision
+    and each move, for the stage record."""
+    out: dict = {"decisions": rec.decisions, "moved": rec.moved}
+    if rec.plane is not None:
+        out.update(normal=[float(v) for v in rec.plane.normal], height=rec.plane.height,
+                   pitch_roll=list(rec.plane.pitch_roll),
+                   supports=[[float(v) for v in s.current] for s in rec.supports])
+    return out
 
 
 class _Parameters:

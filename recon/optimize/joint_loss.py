@@ -2,7 +2,7 @@
 
     L = sil + depth + inter + inter_part + scale + scale_person          (PHOSA's joint loss)
         + h_collision + ho_collision + h_interaction                      (the paper's terms)
-        + depth_prior + reprojection                                      (ours' extras)
+        + depth_prior + reprojection + ground + contact                   (ours' extras)
 
 Each term comes out already times its weight: PHOSA's class rows (``LossSettings.rows``: an
 object's terms its class's row, an object-object depth pair the mean of the two rows,
@@ -21,7 +21,10 @@ person row's collision and inter. A term not in ``LossSettings.terms`` is not co
   metres); scale_person: sum over people of (s - 1)^2;
 - h_collision / ho_collision: SDF penetration (``recon.losses.collision``) between people /
   between people and objects whose boxes overlap;
-- depth_prior / reprojection: ``recon.losses.depth_prior`` / ``recon.losses.reprojection``.
+- depth_prior / reprojection: ``recon.losses.depth_prior`` / ``recon.losses.reprojection``;
+- ground: ``recon.extras.ground_plane.plane_contact_loss`` of the supports placed on the
+  plane (``JointEvidence.ground``); contact: ``recon.extras.contact_evidence``'s part-to-part
+  loss over the contacts decided from the image (``JointEvidence.contacts``).
 """
 
 from __future__ import annotations
@@ -33,6 +36,8 @@ import torch
 from torch import Tensor
 
 from recon.categories import CATEGORIES
+from recon.extras.contact_evidence import scene_contact_loss
+from recon.extras.ground_plane import plane_contact_loss
 from recon.losses import (
     PHOSA_IMAGE_SIZE,
     PlacedGrid,
@@ -55,7 +60,7 @@ from recon.render import RenderSettings, render_meshes
 from recon.scene import Camera, mask_bbox
 
 TERMS = ("sil", "depth", "inter", "inter_part", "scale", "scale_person", "h_collision",
-         "ho_collision", "h_interaction", "depth_prior", "reprojection")
+         "ho_collision", "h_interaction", "depth_prior", "reprojection", "ground", "contact")
 COLLISION_TERMS = ("h_collision", "ho_collision")
 
 
@@ -77,6 +82,9 @@ class LossSettings:
     depth_prior: float = 0.0  # weight (ours' depth_prior)
     people_depth_sigma: float = 0.3
     reprojection: float = 0.0  # weight (ours' reprojection)
+    ground: float = 0.0  # weight (ours' ground_plane)
+    contact: float = 0.0  # weight (ours' contact_evidence)
+    contact_delta: float = 0.05  # its pseudo-Huber scale (m)
 
     def row(self, category: str) -> dict[str, float]:
         return self.rows.get(category, self.rows["default"])
@@ -154,6 +162,8 @@ class JointEvidence:
             self.reference = torch.stack([p.world("proxy").mean(0) for p in people]) \
                 if people else None
             self.log_z0 = None
+        self.ground = None  # ours' ground_plane: recon.extras.ground_support.GroundRecord
+        self.contacts = []  # ours' contact_evidence: recon.extras.contact_evidence.Contact
         self.sigma = torch.tensor([settings.people_depth_sigma] * len(people)
                                   + [o.scale_std / o.scale_mean for o in objects],
                                   device=device)
@@ -237,7 +247,21 @@ def joint_loss(ev: JointEvidence, people: list[Pose], objects: list[Pose]
         terms["reprojection"] = st.reprojection * reprojection(
             torch.stack([v.mean(0) for v in proxy]), ev.reference, ev.camera.f,
             float(max(ev.camera.width, ev.camera.height)))
+    if "ground" in on and st.ground > 0 and ev.ground is not None and ev.ground.supports:
+        terms["ground"] = st.ground * _ground(ev, proxy, objs)
+    if "contact" in on and st.contact > 0 and ev.contacts:
+        terms["contact"] = st.contact * scene_contact_loss(
+            ev.contacts, proxy, [p.part_ids for p in ev.people], objs,
+            [o.part_ids for o in ev.objects], st.contact_delta)
     return terms
+
+
+def _ground(ev: JointEvidence, proxy: list[Tensor], objs: list[Tensor]) -> Tensor:
+    sup = ev.ground.supports
+    pts = torch.stack([(proxy if s.kind == "human" else objs)[s.index][s.vertex_ids].mean(0)
+                       for s in sup])
+    sigma = torch.tensor([s.sigma for s in sup], dtype=pts.dtype, device=pts.device)
+    return plane_contact_loss(pts, ev.ground.plane, sigma)
 
 
 def _interaction(ev: JointEvidence, proxy: list[Tensor], objs: list[Tensor]):

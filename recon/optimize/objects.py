@@ -129,6 +129,7 @@ def fit_candidates(category: str, exemplars, candidates: list[Candidate],
         else:
             fits = fit_exemplars(exemplars[: settings.exemplars], cand, visible, camera,
                                  scale_mean, settings, record, device)
+            record.meta["searches"] = record.meta.get("searches", 0) + 1
             searched[key] = fits
         out.append(choose_fit(fits, settings.subset_rule))
     if not out:
