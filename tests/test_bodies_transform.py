@@ -77,3 +77,16 @@ def test_bad_shapes_raise_recon_error():
         global_transform(torch.zeros(1, 2, 3), scale=torch.ones(1, 1))
     with pytest.raises(ReconError, match="batch"):
         _ = BodyParams(translation=torch.zeros(2, 3), scale=torch.ones(3)).batch_size
+
+
+def test_three_axis_angles_are_not_read_as_one_matrix():
+    rotvec = torch.tensor([[0.0, 0.0, math.pi / 2], [math.pi / 2, 0.0, 0.0], [0.0, 0.0, 0.0]])
+    points = torch.tensor([[[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]], [[0.0, 0.0, 1.0]]])
+    out = global_transform(points, rotvec)  # (3, 3): one axis-angle per body
+    expected = torch.tensor([[[0.0, 1.0, 0.0]], [[0.0, 0.0, 1.0]], [[0.0, 0.0, 1.0]]])
+    torch.testing.assert_close(out, expected, atol=1e-6, rtol=0)
+    torch.testing.assert_close(rotation_matrix(rotvec, batch_dims=1),
+                               roma.rotvec_to_rotmat(rotvec))
+    assert rotation_matrix(rotvec) is rotvec  # without batch_dims a (3, 3) is one matrix
+    with pytest.raises(ReconError, match=r"\(B, 3\) axis-angle or \(B, 3, 3\)"):
+        rotation_matrix(torch.zeros(3, 3, 3, 3), "global rotation", batch_dims=1)

@@ -15,13 +15,24 @@ ANNY_TO_BODY = ((1.0, 0.0, 0.0), (0.0, 0.0, -1.0), (0.0, 1.0, 0.0))
 SMPL_TO_BODY = ((1.0, 0.0, 0.0), (0.0, -1.0, 0.0), (0.0, 0.0, -1.0))
 
 
-def rotation_matrix(rotation: torch.Tensor, source: str = "rotation") -> torch.Tensor:
-    """(..., 3) axis-angle or (..., 3, 3) matrix -> (..., 3, 3) matrix."""
-    if rotation.shape[-2:] == (3, 3):
+def rotation_matrix(rotation: torch.Tensor, source: str = "rotation",
+                    batch_dims: int | None = None) -> torch.Tensor:
+    """(..., 3) axis-angle or (..., 3, 3) matrix -> (..., 3, 3) matrix. Without
+    ``batch_dims`` the trailing shape decides, so a (3, 3) tensor is one matrix; with it (the
+    number of leading batch dimensions) the shape is read after them: ``batch_dims=1`` reads
+    (3, 3) as three axis-angles."""
+    shape = tuple(rotation.shape)
+    if batch_dims is None:
+        item = shape[-2:] if shape[-2:] == (3, 3) else shape[-1:]
+        expected = "(..., 3) axis-angle or (..., 3, 3)"
+    else:
+        item, lead = shape[batch_dims:], "B, " * batch_dims
+        expected = f"({lead}3) axis-angle or ({lead}3, 3)"
+    if item == (3, 3):
         return rotation
-    if rotation.shape[-1] == 3:
+    if item == (3,):
         return roma.rotvec_to_rotmat(rotation)
-    raise input_error(source, "shape", tuple(rotation.shape), "(..., 3) axis-angle or (..., 3, 3)")
+    raise input_error(source, "shape", shape, expected)
 
 
 def global_transform(
@@ -37,7 +48,7 @@ def global_transform(
     """
     out = points
     if rotation is not None:
-        matrix = rotation_matrix(rotation, "global rotation")  # (B, 3, 3)
+        matrix = rotation_matrix(rotation, "global rotation", batch_dims=1)  # (B, 3, 3)
         out = torch.einsum("bij,bnj->bni", matrix.to(points.dtype), out)
     if scale is not None:
         if scale.dim() != 1:

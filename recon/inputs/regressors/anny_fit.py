@@ -160,8 +160,7 @@ def fit_anny(model, targets: torch.Tensor, valid: torch.Tensor, camera: Camera,
 
     def evaluate() -> tuple[torch.Tensor, torch.Tensor | None, torch.Tensor]:
         pose = fixed.index_copy(1, index, bones)
-        # the matrix, not the (N, 3) axis-angles: three people would read as one (3, 3) matrix
-        keys = global_transform(points(pose, phen), roma.rotvec_to_rotmat(rotvec), trans)
+        keys = global_transform(points(pose, phen), rotvec, trans)
         err3 = ((keys - targets) ** 2).sum(-1)  # (N, 26) m^2
         err2 = None
         if targets_2d is not None:
