@@ -15,10 +15,16 @@ person instance is initialised from its polygon's box in two settings:
 
 Per person: the IoU of the initial anny mesh, drawn under the photo's camera, with COCO's
 mask; whether the fitted standing height (the rest pose of the fitted phenotype) is in
-1.45-2.0 m; the initialiser's time per person (GrabCut's, the same for both, apart). The
-table gives means over all people and over the people whose box is at least 100 pixels
-tall. ``--method`` runs one initialiser alone, so that ``/usr/bin/time -v`` gives its peak
-memory; the script prints its own peak RSS too.
+1.45-2.0 m — the silhouette fit always uses the average body (1.625 m), so it scores 100 % on
+it by construction and the figure tells only whether BlazePose's bodies are adult-sized;
+the share of the fitted body's 12 limb joints (COCO's shoulders to ankles) whose projection
+lies in COCO's mask (grown by 2 % of the box's height: joints near an edge), which a wrong
+pose or placement lowers for either initialiser; the initialiser's time per person
+(GrabCut's, the same for both, apart). The table gives means over all people and over the
+people whose box is at least 100 pixels tall; then, on the people BlazePose initialised,
+its fit before and after the placement against the mask beside the silhouette fit.
+``--method`` runs one initialiser alone, so that ``/usr/bin/time -v`` gives its peak memory;
+the script prints its own peak RSS too.
 """
 
 from __future__ import annotations
@@ -36,6 +42,8 @@ import torch
 
 HEIGHT_RANGE = (1.45, 2.0)
 TALL_PX = 100
+AVERAGE_HEIGHT_M = 1.625  # the average anny body's standing height
+JOINT_MARGIN = 0.02  # of the box's height: the mask grown for the joints-in-mask share
 
 
 def _people(path: Path, shape: tuple[int, int]):
@@ -56,6 +64,26 @@ def _grabcut(image: np.ndarray, boxes: list) -> tuple[list[np.ndarray], float]:
 def _iou(a: np.ndarray, b: np.ndarray) -> float:
     union = (a | b).sum()
     return float((a & b).sum() / union) if union else 0.0
+
+
+def _joints_in_mask(model, human, camera, mask: np.ndarray, box) -> float:
+    """The share of the body's 12 limb joints (COCO-17's 5-16) projected into ``mask`` grown
+    by JOINT_MARGIN of the box's height."""
+    import cv2
+
+    from recon.inputs.regressors.anny_fit import target_points
+    from recon.inputs.silhouette_init import human_params
+
+    with torch.no_grad():
+        body = model(human_params(model, human, camera), proxy=False)
+        joints = target_points(model)(body)[0, 5:17].double().numpy()
+    uv = camera.f * joints[:, :2] / joints[:, 2:] + (camera.cx, camera.cy)
+    r = max(round(JOINT_MARGIN * (box[3] - box[1])), 1)
+    grown = cv2.dilate(mask.astype(np.uint8), np.ones((2 * r + 1, 2 * r + 1), np.uint8))
+    h, w = mask.shape
+    px = np.floor(uv).astype(int)
+    ok = (px[:, 0] >= 0) & (px[:, 0] < w) & (px[:, 1] >= 0) & (px[:, 1] < h)
+    return float(grown[px[ok, 1], px[ok, 0]].sum() / len(px))
 
 
 def _run(method: str, photo, persons, from_box: bool):
@@ -114,6 +142,10 @@ def main() -> None:
                                  "tall": d.bbox[3] - d.bbox[1] >= TALL_PX,
                                  "iou": _iou(draw_human(model, h, photo.camera), d.mask),
                                  "height": float(heights[k]),
+                                 "joints": _joints_in_mask(model, h, photo.camera, d.mask,
+                                                           d.bbox),
+                                 "roi_scale": said[k].get("roi_scale"),
+                                 "refit": said[k].get("mask_refit"),
                                  "mask_iou": _iou(mask, d.mask)})
         print(f"{path.stem}: {len(people)} people", file=sys.stderr, flush=True)
     _table(rows, times, grabcut_time, len(photos))
@@ -135,9 +167,9 @@ def _table(rows: list[dict], times: dict, grabcut_time: float, photos: int) -> N
     print(f"{photos} photos, {n_people} people; GrabCut {grabcut_time / max(n_people, 1):.2f}"
           " s per person (the box setting's masks)\n")
     print("| setting | initialiser | people | from BlazePose | mesh IoU (all) | mesh IoU "
-          f"(box >= {TALL_PX} px) | height in {HEIGHT_RANGE[0]}-{HEIGHT_RANGE[1]} m | "
-          "person mask IoU | s per person |")
-    print("|---|---|---:|---:|---:|---:|---:|---:|---:|")
+          f"(box >= {TALL_PX} px) | joints in mask | height in {HEIGHT_RANGE[0]}-"
+          f"{HEIGHT_RANGE[1]} m* | person mask IoU | s per person |")
+    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|")
     for setting in ("mask", "box"):
         for method in ("blazepose", "silhouette"):
             sel = [r for r in rows if r["setting"] == setting and r["method"] == method]
@@ -149,8 +181,22 @@ def _table(rows: list[dict], times: dict, grabcut_time: float, photos: int) -> N
             print(f"| {setting} | {method} | {len(sel)} | {bp} | "
                   f"{np.mean([r['iou'] for r in sel]):.3f} | "
                   f"{np.mean(tall) if tall else float('nan'):.3f} ({len(tall)}) | "
+                  f"{100 * np.mean([r['joints'] for r in sel]):.0f} % | "
                   f"{100 * ok:.0f} % | {np.mean([r['mask_iou'] for r in sel]):.3f} | "
                   f"{times[(method, setting)] / len(sel):.2f} |")
+    print(f"\n* the silhouette fit always uses the average body ({AVERAGE_HEIGHT_M} m): 100 % by "
+          "construction; the figure says only whether BlazePose's bodies are adult-sized. "
+          "Joints in mask: the share of the fitted body's 12 limb joints projected into COCO's "
+          f"mask (grown by {100 * JOINT_MARGIN:.0f} % of the box's height).")
+    for setting in ("mask", "box"):
+        bp = [r for r in rows if r["setting"] == setting and r["source"] == "blazepose"]
+        retried = [r for r in bp if r["roi_scale"] not in (None, 1.1)]
+        if retried:
+            print(f"\n{setting}: {len(retried)} people found only by a larger square ("
+                  + ", ".join(f"{c} at {s} x" for s, c in sorted(Counter(
+                      r["roi_scale"] for r in retried).items()))
+                  + f"): mesh IoU {np.mean([r['iou'] for r in retried]):.3f}, joints in mask "
+                  f"{100 * np.mean([r['joints'] for r in retried]):.0f} %")
     for setting in ("mask", "box"):
         why = Counter(_kind(r["fallback"]) for r in rows
                       if r["setting"] == setting and r["fallback"])
@@ -165,11 +211,22 @@ def _table(rows: list[dict], times: dict, grabcut_time: float, photos: int) -> N
         if both:
             gain = [v["blazepose"]["iou"] - v["silhouette"]["iou"] for v in both]
             heights = [v["blazepose"]["height"] for v in both]
+            refits = [v["blazepose"]["refit"] for v in both if v["blazepose"]["refit"]]
             print(f"\n{setting}: the {len(both)} people BlazePose initialised: mesh IoU "
                   f"{np.mean([v['blazepose']['iou'] for v in both]):.3f} vs silhouette "
                   f"{np.mean([v['silhouette']['iou'] for v in both]):.3f} (better for "
-                  f"{sum(g > 0 for g in gain)}); fitted height {np.min(heights):.2f}-"
-                  f"{np.max(heights):.2f} m, median {np.median(heights):.2f} m")
+                  f"{sum(g > 0 for g in gain)}); joints in mask "
+                  f"{100 * np.mean([v['blazepose']['joints'] for v in both]):.0f} % vs "
+                  f"{100 * np.mean([v['silhouette']['joints'] for v in both]):.0f} %; fitted "
+                  f"height {np.min(heights):.2f}-{np.max(heights):.2f} m, median "
+                  f"{np.median(heights):.2f} m")
+            if refits:
+                print(f"{setting}: placed again against the "
+                      f"{'detection' if setting == 'mask' else 'BlazePose'} mask: kept for "
+                      f"{sum(f['kept'] for f in refits)} of {len(refits)}; IoU with that mask "
+                      f"{np.mean([f['iou_before'] for f in refits]):.3f} before, "
+                      f"{np.mean([max(f['iou_before'], f['iou_after']) for f in refits]):.3f}"
+                      " after")
 
 
 if __name__ == "__main__":

@@ -1,8 +1,10 @@
 """BlazePose as the person initialiser: the real model on two real COCO photos (a tennis
 player standing, a man beside a motorcycle; tests/data/README.md says where they come from)
 puts its landmarks on the person, the anny fitted to them overlaps COCO's own mask better
-than the silhouette fit does and stands 1.45-2.0 m tall; a box of background falls back to
-the silhouette fit; implausible landmarks are named."""
+than the silhouette fit does and stands 1.45-2.0 m tall; placed again against the mask it
+overlaps it better still, and a placement that would not is dropped; a box of background
+falls back to the silhouette fit; a person the 1.1 x square misses is found in the 1.25 x
+one; implausible landmarks, a neighbour's among them, are named."""
 
 from __future__ import annotations
 
@@ -18,6 +20,8 @@ from recon.inputs.blazepose_init import (
     BODY_LANDMARKS,
     BlazePoseSettings,
     implausible,
+    person_region,
+    share_inside,
     solve_translation,
 )
 from recon.scene import Camera
@@ -25,18 +29,21 @@ from recon.scene import Camera
 DATA = Path(__file__).parent / "data"
 PHOTOS = ("000000000415", "000000000086")  # the tennis player, the motorcyclist
 BACKGROUND = (190.0, 420.0, 350.0, 620.0)  # court surface beside the tennis player
+# a photo of the built-in suite whose one person the 1.1 x square misses
+RETRIED = Path(__file__).parents[1] / "recon" / "inputs" / "coco_persons" / "000000004765"
 
 
 def _iou(a: np.ndarray, b: np.ndarray) -> float:
     return float((a & b).sum() / (a | b).sum())
 
 
-def _person(stem: str):
+def _person(stem: str, path: Path | None = None):
     from recon.inputs.detections_yolo import read_yolo_txt
     from recon.inputs.photo import load_photo
 
-    photo = load_photo(DATA / f"coco_{stem}.jpg")
-    found, _ = read_yolo_txt(DATA / f"coco_{stem}.txt", photo.image.shape[:2], None,
+    path = path or DATA / f"coco_{stem}"
+    photo = load_photo(path.with_suffix(".jpg"))
+    found, _ = read_yolo_txt(path.with_suffix(".txt"), photo.image.shape[:2], None,
                              coco_ids="90")
     (person,) = [d for d in found if d.name == "person"]
     return photo, person
@@ -51,30 +58,45 @@ def _box_mask(person) -> np.ndarray:
 
 
 @pytest.fixture(scope="module")
-def results(body_model):
+def pose():
+    """The landmark graph, started once for the module."""
+    from recon.inputs.blazepose import BlazePose
+
+    with BlazePose() as graph:
+        yield graph
+
+
+@pytest.fixture(scope="module")
+def results(body_model, pose):
     """Per photo: the photo, COCO's person, BlazePose's landmarks and the people of both
     initialisers. The tennis player comes with COCO's mask and a background box beside
     them; the motorcyclist as a box-only detection whose mask is the box."""
-    from recon.inputs.blazepose import BlazePose
     from recon.inputs.prepare_people import blazepose_people, silhouette_people
 
     out = {}
-    with BlazePose() as pose:
-        for stem in PHOTOS:
-            photo, person = _person(stem)
-            if stem == PHOTOS[0]:
-                background = np.zeros_like(person.mask)
-                x0, y0, x1, y1 = map(int, BACKGROUND)
-                background[y0:y1, x0:x1] = True
-                persons = [(person.mask, person.bbox, 0.9), (background, BACKGROUND, 0.8)]
-                from_box = [False, False]
-            else:
-                persons, from_box = [(_box_mask(person), person.bbox, 0.9)], [True]
-            marks = pose.detect(photo.image, [box for _, box, _ in persons])
-            ours = blazepose_people(photo.image, persons, from_box, photo.camera)
-            theirs = silhouette_people([(person.mask, person.bbox, 0.9)], photo.camera)
-            out[stem] = photo, person, marks, ours, theirs
+    for stem in PHOTOS:
+        photo, person = _person(stem)
+        if stem == PHOTOS[0]:
+            background = np.zeros_like(person.mask)
+            x0, y0, x1, y1 = map(int, BACKGROUND)
+            background[y0:y1, x0:x1] = True
+            persons = [(person.mask, person.bbox, 0.9), (background, BACKGROUND, 0.8)]
+            from_box = [False, False]
+        else:
+            persons, from_box = [(_box_mask(person), person.bbox, 0.9)], [True]
+        marks = pose.detect(photo.image, [box for _, box, _ in persons])
+        ours = blazepose_people(photo.image, persons, from_box, photo.camera)
+        theirs = silhouette_people([(person.mask, person.bbox, 0.9)], photo.camera)
+        out[stem] = photo, person, marks, ours, theirs
     return out
+
+
+@pytest.fixture(scope="module")
+def retried(pose):
+    """The person the 1.1 x square misses: COCO's person, the 1.1 x try, the tries in turn."""
+    photo, person = _person(RETRIED.name, RETRIED)
+    return (person, pose.detect(photo.image, [person.bbox]),
+            pose.detect_with_retries(photo.image, [person.bbox]))
 
 
 def test_the_landmarks_lie_on_the_person(results):
@@ -111,6 +133,56 @@ def test_the_fitted_anny_overlaps_cocos_mask_better_than_the_silhouette_fit(resu
         assert human.extra["fit_rmse_m"] < 0.05 and human.extra["fit_rmse_px"] < 8.0
         depth = photo.camera.f / human.camera.sigma
         assert 2.0 < depth < 6.0  # a person filling half of a 640 px frame at f = 640 px
+
+
+def test_placed_against_cocos_mask_the_fit_beats_its_start_and_the_silhouette_fit(
+        results, body_model):
+    from recon.inputs.silhouette_init import draw_human
+
+    photo, person, _, (humans, _, record, _), (others, _, _) = results[PHOTOS[0]]
+    refit = humans[0].extra["mask_refit"]
+    assert refit["kept"] and record["mask_refits"] == 1
+    assert record["people"][0]["mask_refit"] == refit
+    iou = _iou(draw_human(body_model, humans[0], photo.camera), person.mask)
+    silhouette = _iou(draw_human(body_model, others[0], photo.camera), person.mask)
+    assert iou == pytest.approx(refit["iou_after"], abs=1e-4)
+    assert iou > refit["iou_before"] + 0.01 and iou > silhouette + 0.03, (refit, silhouette)
+    assert abs(refit["yaw_deg"]) <= 30 and 2.0 < refit["depth_m"] < 6.0
+
+
+def test_a_placement_that_would_lower_the_iou_is_not_kept(results, body_model):
+    from recon.inputs.blazepose_refine import refine_to_mask
+    from recon.inputs.silhouette_init import draw_human
+
+    photo, _, _, (humans, *_), _ = results[PHOTOS[0]]
+    exact = draw_human(body_model, humans[0], photo.camera)  # the fit's own silhouette
+    out = refine_to_mask(body_model, humans[0], exact, photo.camera)
+    assert out.iou_before == 1.0 and out.iou_after < 1.0  # the search moved, and lost
+    assert not out.kept and out.human.extra["mask_refit"]["kept"] is False
+    assert (out.human.camera, out.human.rotation) == (humans[0].camera, humans[0].rotation)
+
+
+def test_the_1_25_square_finds_the_person_the_1_1_square_misses(retried):
+    person, first, (marks, scales) = retried
+    assert first == [None] and scales == [1.25]
+    settings = BlazePoseSettings()
+    region = person_region(person.bbox, person.mask.shape, person.mask, settings)
+    assert share_inside(marks[0], region, settings) == 1.0
+    assert implausible(marks[0], settings, region) is None
+
+
+def test_landmarks_off_the_persons_own_region_are_a_neighbours(results):
+    photo, person, marks, _, _ = results[PHOTOS[0]]
+    settings = BlazePoseSettings()
+    own = person_region(person.bbox, person.mask.shape, person.mask, settings)
+    assert implausible(marks[0], settings, own) is None
+    elsewhere = person_region(BACKGROUND, person.mask.shape, None, settings)
+    assert implausible(marks[0], settings, elsewhere) == \
+        "0 % of the visible landmarks on the person (< 90 %)"
+    # landmarks beyond the photo's border (a person it cuts) do not count
+    beyond = marks[0].image.copy()
+    beyond[list(BODY_LANDMARKS[:6])] += (photo.camera.width, 0.0)
+    assert share_inside(replace(marks[0], image=beyond), own, settings) == 1.0
 
 
 def test_a_box_of_background_falls_back_to_the_silhouette_fit(results):

@@ -68,14 +68,14 @@ def test_the_drawn_silhouette_is_the_union_of_all_faces(model):
     """The fast drawing (front faces, one by one) against a naive point-in-triangle test of
     every face at every pixel centre: the same pixels up to a one-pixel rim (OpenCV fills
     the pixels a triangle's edge touches)."""
-    from recon.inputs.silhouette_init import SilhouetteSettings, _Silhouettes
+    from recon.inputs.silhouette_init import Silhouettes, SilhouetteSettings
 
     with torch.no_grad():
         pose = model.pose_from_dict(pose_preset("riding"))  # folded: faces overlap a lot
         verts = model.articulate(BodyParams(pose=pose), full=False).proxy_vertices.numpy()
     faces = model.proxy_faces.numpy()
     box = (100.0, 50.0, 300.0, 450.0)
-    sil = _Silhouettes(verts.astype(np.float64), faces, np.zeros((480, 640), bool), box,
+    sil = Silhouettes(verts.astype(np.float64), faces, np.zeros((480, 640), bool), box,
                        SilhouetteSettings(work_side=96))
     params = (math.log(300.0), 200.0, 250.0, math.radians(30), 0.1)
     fast = sil.draw(0, params)

@@ -33,6 +33,9 @@ LANDMARK_NAMES: tuple[str, ...] = (
     "right_hip", "left_knee", "right_knee", "left_ankle", "right_ankle", "left_heel",
     "right_heel", "left_foot_index", "right_foot_index",
 )  # fmt: skip
+# the squares tried, in turn, where the 1.1 x square finds no person (MediaPipe's own
+# pipeline grows the person region it finds by 1.25)
+RETRY_SCALES = (1.25, 1.5)
 MEDIAPIPE_VERSION = "0.10.21"  # the last wheel that ships the .tflite models
 _INSTALL = (f'pip install absl-py "attrs>=19.1.0" "flatbuffers>=2.0" "protobuf>=4.25.3,<5" && '
             f"pip install --no-deps mediapipe=={MEDIAPIPE_VERSION}")
@@ -148,26 +151,47 @@ class BlazePose:
     def __exit__(self, *exc) -> None:
         self.close()
 
-    def detect(self, image: np.ndarray, boxes: list[tuple[float, float, float, float]]
-               ) -> list[PoseLandmarks | None]:
+    def detect(self, image: np.ndarray, boxes: list[tuple[float, float, float, float]],
+               roi_scale: float | None = None) -> list[PoseLandmarks | None]:
         """Per box (x0, y0, x1, y1 pixels of ``image``, (H, W, 3) uint8 RGB) the person's
-        landmarks, or None where the model finds no person in its square."""
+        landmarks, or None where the model finds no person in its square (``roi_scale``
+        times the box's long side; default ``self.roi_scale``)."""
         if self._graph is None:
             raise ReconError("BlazePose: the graph is closed")
         h, w = image.shape[:2]
         frame = np.ascontiguousarray(image, dtype=np.uint8)
+        scale = self.roi_scale if roi_scale is None else roi_scale
         with _native_log_to_debug():
-            stamps = self._feed(frame, boxes, w, h)
+            stamps = self._feed(frame, boxes, w, h, scale)
             self._graph.wait_until_idle()
         return [self._collect(t, w, h) for t in stamps]
 
-    def _feed(self, frame: np.ndarray, boxes: list, w: int, h: int) -> list[int]:
+    def detect_with_retries(self, image: np.ndarray, boxes: list[tuple[float, float, float, float]],
+                            retry_scales: tuple[float, ...] = RETRY_SCALES
+                            ) -> tuple[list[PoseLandmarks | None], list[float | None]]:
+        """``detect`` at ``self.roi_scale``, then again at each of ``retry_scales`` in turn
+        for the boxes still without a person (a larger square shows more context, and
+        lets a neighbour lend limbs: check where the landmarks fall). The landmarks and
+        the square's scale per box (None where no try found a person)."""
+        marks = self.detect(image, boxes)
+        scales: list[float | None] = [self.roi_scale if m is not None else None for m in marks]
+        for scale in retry_scales:
+            todo = [k for k, m in enumerate(marks) if m is None]
+            if not todo:
+                break
+            for k, m in zip(todo, self.detect(image, [boxes[k] for k in todo], scale),
+                            strict=True):
+                if m is not None:
+                    marks[k], scales[k] = m, scale
+        return marks, scales
+
+    def _feed(self, frame: np.ndarray, boxes: list, w: int, h: int, scale: float) -> list[int]:
         """Queue the photo with each box's square; their timestamps."""
         from mediapipe.framework.formats import rect_pb2
 
         stamps = []
         for box in boxes:
-            cx, cy, side = roi_square(box, self.roi_scale)
+            cx, cy, side = roi_square(box, scale)
             rect = rect_pb2.NormalizedRect(x_center=cx / w, y_center=cy / h, width=side / w,
                                            height=side / h, rotation=0.0)
             t = self._time = self._time + 1

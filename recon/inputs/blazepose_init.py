@@ -13,10 +13,11 @@ proportions, rotation and translation against W + T and the pixels. Depth thus f
 from the focal length and BlazePose's fixed average-adult scale.
 
 Implausible (the caller uses the silhouette initialiser instead), in order: no person found
-in the box; fewer than ``min_visible`` of the 13 body landmarks visible; the ankles above
-the nose; a limb (upper arm, forearm, thigh, shin) outside its length range; the body at
-or behind the camera; the fit's RMS residual above ``max_rmse_m`` or above
-``max_rmse_box`` of the box's long side in pixels.
+in the box; fewer than ``min_visible`` of the 13 body landmarks visible; fewer than
+``min_inside`` of the visible ones on the person's own region (its mask, grown a little, or
+its box: a neighbour's limbs); the ankles above the nose; a limb (upper arm, forearm,
+thigh, shin) outside its length range; the body at or behind the camera; the fit's RMS
+residual above ``max_rmse_m`` or above ``max_rmse_box`` of the box's long side in pixels.
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ from recon.bodies import BodyParams
 from recon.errors import ReconError
 from recon.inputs.blazepose import LANDMARK_NAMES, PoseLandmarks
 from recon.inputs.humans_json import HumanInit
+from recon.inputs.regressors.anny_fit import FitSettings
 from recon.inputs.regressors.joint_sets import ANNY_TARGETS
 from recon.scene import Camera
 
@@ -57,19 +59,64 @@ class BlazePoseSettings:
     min_weight: float = 0.02  # a landmark's weight in the fit: its visibility, at least this
     max_rmse_m: float = 0.08  # the fit's weighted RMS 3-D residual
     max_rmse_box: float = 0.08  # ... and 2-D residual, as a fraction of the box's long side
+    min_inside: float = 0.9  # share of the visible body landmarks inside the person's region
+    region_margin: float = 0.1  # the region: the box grown by this per side, or the mask
+    # grown by this times half the box's long side
+    # the keypoint fit's schedule: two thirds of the regressor path's steps (the placement
+    # against the mask follows); on the 24 COCO photos the mesh IoU after it stayed within
+    # 0.004 of the full schedule's
+    fit: FitSettings = FitSettings(iterations=100, polish=20)
 
 
 def _side(name: str, side: str) -> int:
     return LANDMARK_NAMES.index(f"{side}_{name}")
 
 
-def implausible(marks: PoseLandmarks | None, settings: BlazePoseSettings) -> str | None:
-    """Why ``marks`` cannot be a person (the module docstring's signs), or None."""
+def person_region(box: tuple[float, float, float, float], shape: tuple[int, int],
+                  mask: np.ndarray | None, settings: BlazePoseSettings) -> np.ndarray:
+    """(H, W) bool: where this person's landmarks may fall: ``mask`` (the detection's own,
+    when it has one) grown by ``region_margin`` of half the box's long side, else the box
+    grown by ``region_margin`` per side."""
+    x0, y0, x1, y1 = box
+    if mask is not None and mask.any():
+        import cv2
+
+        r = max(round(0.5 * settings.region_margin * max(x1 - x0, y1 - y0)), 1)
+        disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
+        return cv2.dilate(mask.astype(np.uint8), disc).astype(bool)
+    gx, gy = settings.region_margin * (x1 - x0), settings.region_margin * (y1 - y0)
+    h, w = shape
+    region = np.zeros((h, w), bool)
+    region[max(math.floor(y0 - gy), 0):max(math.ceil(y1 + gy), 0),
+           max(math.floor(x0 - gx), 0):max(math.ceil(x1 + gx), 0)] = True
+    return region
+
+
+def share_inside(marks: PoseLandmarks, region: np.ndarray, settings: BlazePoseSettings
+                 ) -> float:
+    """The share of the visible body landmarks in the photo whose pixel lies in ``region``
+    (those beyond the photo's border, of a person it cuts, do not count; 0 without any)."""
+    body = list(BODY_LANDMARKS)
+    h, w = region.shape
+    px = np.floor(marks.image[body][marks.visibility[body] >= settings.visible_at]).astype(int)
+    px = px[(px[:, 0] >= 0) & (px[:, 0] < w) & (px[:, 1] >= 0) & (px[:, 1] < h)]
+    return float(region[px[:, 1], px[:, 0]].mean()) if len(px) else 0.0
+
+
+def implausible(marks: PoseLandmarks | None, settings: BlazePoseSettings,
+                region: np.ndarray | None = None) -> str | None:
+    """Why ``marks`` cannot be this person (the module docstring's signs; outside
+    ``region``, the person's own from :func:`person_region`, where given), or None."""
     if marks is None:
         return "no person found in the box"
     seen = int((marks.visibility[list(BODY_LANDMARKS)] >= settings.visible_at).sum())
     if seen < settings.min_visible:
         return f"{seen} of 13 body landmarks visible (< {settings.min_visible})"
+    if region is not None:
+        inside = share_inside(marks, region, settings)
+        if inside < settings.min_inside:
+            return (f"{100 * inside:.0f} % of the visible landmarks on the person "
+                    f"(< {100 * settings.min_inside:.0f} %)")
     w = marks.world
     ankles = 0.5 * (w[_side("ankle", "left"), 1] + w[_side("ankle", "right"), 1])
     if ankles < w[LANDMARK_NAMES.index("nose"), 1]:
@@ -116,13 +163,16 @@ class PersonFit:
 
 def fit_people(model, marks: list[PoseLandmarks | None], boxes: list[tuple], camera: Camera,
                ids: list[str], scores: list[float | None],
-               settings: BlazePoseSettings = BlazePoseSettings()) -> list[PersonFit]:
+               settings: BlazePoseSettings = BlazePoseSettings(),
+               regions: list[np.ndarray | None] | None = None) -> list[PersonFit]:
     """anny fitted to each person's landmarks (one batched fit for the plausible ones), in
-    the order of ``marks``; HumanInit ids from ``ids``, bbox the person's box."""
+    the order of ``marks``; HumanInit ids from ``ids``, bbox the person's box; ``regions``
+    (:func:`person_region`, per person or None) where their landmarks must fall."""
     from recon.inputs.regressors.anny_fit import fit_anny, standing_height
     from recon.inputs.regressors.humans import to_humans
 
-    reasons = [implausible(m, settings) for m in marks]
+    regions = regions or [None] * len(marks)
+    reasons = [implausible(m, settings, r) for m, r in zip(marks, regions, strict=True)]
     todo = [k for k, r in enumerate(reasons) if r is None]
     out: list[PersonFit] = [PersonFit(None, r) for r in reasons]
     rows = []
@@ -138,7 +188,8 @@ def fit_people(model, marks: list[PoseLandmarks | None], boxes: list[tuple], cam
     dtype = model.dtype
     fit = fit_anny(model, torch.tensor(np.stack([r[1] for r in rows]), dtype=dtype),
                    torch.tensor(np.stack([r[3] for r in rows]), dtype=dtype), camera,
-                   torch.tensor(np.stack([r[2] for r in rows]), dtype=dtype))
+                   torch.tensor(np.stack([r[2] for r in rows]), dtype=dtype),
+                   settings=settings.fit)
     heights = standing_height(model, fit.phenotype).cpu().numpy()
     for j, (k, *_) in enumerate(rows):
         x0, y0, x1, y1 = boxes[k]

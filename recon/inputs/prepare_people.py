@@ -109,12 +109,21 @@ def blazepose_people(image: np.ndarray, people: list[tuple[np.ndarray, tuple, fl
                      from_box: list[bool], camera: Camera
                      ) -> tuple[list[HumanInit], str, dict[str, Any], list[np.ndarray | None]]:
     """anny fitted to BlazePose's landmarks of each (mask, box, score) person detection
-    (``recon.inputs.blazepose_init``), the silhouette fit where they are implausible. Where
-    a person's mask was made from the box (``from_box``: GrabCut) and BlazePose initialised
-    them, its person mask inside the box replaces GrabCut's (a pixel two such people claim
-    goes to the smaller box); returns those masks, None for the others."""
+    (``recon.inputs.blazepose_init``; a larger square where the first finds no person, the
+    landmarks on the person's own mask or box), then placed again against the detection's
+    mask (``recon.inputs.blazepose_refine``, kept where it overlaps the mask better); the
+    silhouette fit where the landmarks are implausible. Where a person's mask was made from
+    the box (``from_box``: GrabCut) and BlazePose initialised them, its person mask inside
+    the box replaces GrabCut's (a pixel two such people claim goes to the smaller box) and
+    is the one refined against; returns those masks, None for the others."""
     from recon.inputs.blazepose import MEDIAPIPE_VERSION, BlazePose
-    from recon.inputs.blazepose_init import BlazePoseSettings, fit_people, person_mask
+    from recon.inputs.blazepose_init import (
+        BlazePoseSettings,
+        fit_people,
+        person_mask,
+        person_region,
+    )
+    from recon.inputs.blazepose_refine import refine_to_mask
     from recon.inputs.silhouette_init import WEAKEST_NOTE, fit_silhouette
 
     if not people:
@@ -123,12 +132,15 @@ def blazepose_people(image: np.ndarray, people: list[tuple[np.ndarray, tuple, fl
     from recon.bodies import load_body_model
 
     model = load_body_model("anny", device="cpu")
+    settings = BlazePoseSettings()
     boxes = [tuple(float(v) for v in box) for _, box, _ in people]
     with BlazePose() as pose:
-        marks = pose.detect(image, boxes)
+        marks, scales = pose.detect_with_retries(image, boxes)
     ids = [f"h{k}" for k in range(len(people))]
-    fits = fit_people(model, marks, boxes, camera, ids, [s for _, _, s in people],
-                      BlazePoseSettings())
+    regions = [person_region(boxes[k], image.shape[:2], None if from_box[k] else mask, settings)
+               for k, (mask, _, _) in enumerate(people)]
+    fits = fit_people(model, marks, boxes, camera, ids, [s for _, _, s in people], settings,
+                      regions)
     masks: list[np.ndarray | None] = [None] * len(people)
     boxed = [k for k in range(len(people)) if from_box[k]]
     refine = {k for k in boxed if fits[k].human is not None and marks[k].mask is not None
@@ -142,15 +154,21 @@ def blazepose_people(image: np.ndarray, people: list[tuple[np.ndarray, tuple, fl
         for k, mask in zip(boxed, resolved, strict=True):
             if k in refine:
                 masks[k] = mask
-    humans, per_person = [], []
+    humans, per_person, refits = [], [], 0
     for k, (fit, (mask, box, score)) in enumerate(zip(fits, people, strict=True)):
         if fit.human is not None:
-            humans.append(fit.human)
-            per_person.append({"id": ids[k], "source": "blazepose",
-                               **{key: fit.human.extra[key] for key in (
+            target = masks[k] if from_box[k] else mask
+            human = fit.human
+            if target is not None and target.any():
+                refined = refine_to_mask(model, human, target, camera)
+                human, refits = refined.human, refits + refined.kept
+            humans.append(human)
+            per_person.append({"id": ids[k], "source": "blazepose", "roi_scale": scales[k],
+                               **{key: human.extra[key] for key in (
                                    "fit_rmse_m", "fit_rmse_px", "visible_landmarks",
                                    "standing_height_m")},
-                               "mask": "blazepose" if masks[k] is not None else "detection"})
+                               "mask": "blazepose" if masks[k] is not None else "detection",
+                               "mask_refit": human.extra.get("mask_refit")})
             continue
         log.warning("people: %s %s: BlazePose unusable (%s); silhouette fit instead", ids[k],
                     [round(v) for v in box], fit.reason)
@@ -159,15 +177,15 @@ def blazepose_people(image: np.ndarray, people: list[tuple[np.ndarray, tuple, fl
         per_person.append({"id": ids[k], "source": "silhouette", "fallback": fit.reason,
                            **{key: sil.extra[key] for key in ("preset", "silhouette_iou")}})
     counts = Counter(p["source"] for p in per_person)
-    log.info("people: %d of %d initialised by BlazePose landmarks, %d by silhouette fitting; "
-             "%d masks from BlazePose", counts["blazepose"], len(people),
-             counts["silhouette"], len(refine))
+    log.info("people: %d of %d initialised by BlazePose landmarks (%d placed again against "
+             "their masks), %d by silhouette fitting; %d masks from BlazePose",
+             counts["blazepose"], len(people), refits, counts["silhouette"], len(refine))
     record: dict[str, Any] = {
         "source": "blazepose" if counts["blazepose"] else "silhouette",
         "model": f"BlazePose GHUM full (mediapipe {MEDIAPIPE_VERSION})",
         "body_model": "anny", "count": len(humans),
         "counts": {"blazepose": counts["blazepose"], "silhouette": counts["silhouette"]},
-        "masks_from_blazepose": len(refine), "people": per_person}
+        "masks_from_blazepose": len(refine), "mask_refits": refits, "people": per_person}
     if counts["silhouette"]:
         log.warning("people: %d initialised by silhouette fitting (%s)", counts["silhouette"],
                     WEAKEST_NOTE)

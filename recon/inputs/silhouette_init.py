@@ -42,7 +42,7 @@ class SilhouetteSettings:
 
 
 @dataclass(frozen=True)
-class _Fit:
+class PlacementFit:
     iou: float
     preset: int
     params: tuple[float, float, float, float, float]  # log sigma, u0, v0, yaw, roll (rad)
@@ -62,7 +62,7 @@ def rotvec(matrix: np.ndarray) -> tuple[float, float, float]:
     return tuple(float(v) for v in Rotation.from_matrix(matrix).as_rotvec())
 
 
-class _Silhouettes:
+class Silhouettes:
     """Draws posed proxies into the comparison grid of one person's window."""
 
     def __init__(self, verts: np.ndarray, faces: np.ndarray, mask: np.ndarray,
@@ -110,7 +110,7 @@ class _Silhouettes:
         return float((drawn & self.target).sum() / union) if union else 0.0
 
 
-def _starts(sil: _Silhouettes, box, preset: int, yaw: float) -> list[tuple]:
+def _starts(sil: Silhouettes, box, preset: int, yaw: float) -> list[tuple]:
     x = sil.verts[preset] @ rotation(yaw, 0.0).T
     lo, hi = x.min(axis=0), x.max(axis=0)
     x0, y0, x1, y1 = box
@@ -123,21 +123,24 @@ def _starts(sil: _Silhouettes, box, preset: int, yaw: float) -> list[tuple]:
     return out
 
 
-def _score(sil: _Silhouettes, preset: int, params, settings: SilhouetteSettings) -> float:
+def placement_score(sil: Silhouettes, preset: int, params, settings: SilhouetteSettings) -> float:
     return sil.iou(preset, params) - settings.yaw_prior * abs(params[3]) / (math.pi / 2)
 
 
-def _refine(sil: _Silhouettes, fit: _Fit, box, settings: SilhouetteSettings) -> _Fit:
+def refine_placement(sil: Silhouettes, fit: PlacementFit, box, settings: SilhouetteSettings,
+                     free: tuple[int, ...] = (0, 1, 2, 3, 4)) -> PlacementFit:
+    """The coordinate search from ``fit`` over the parameters ``free`` (indices into
+    (log sigma, u0, v0, yaw, roll)) with halving steps; ``fit.iou`` is its start's score."""
     steps = [0.1, 0.05 * (box[2] - box[0]), 0.05 * (box[3] - box[1]), math.radians(15),
              math.radians(8)]
     best, params = fit.iou, list(fit.params)
     for _ in range(settings.rounds):
         improved = False
-        for k in range(5):
+        for k in free:
             for sign in (1.0, -1.0):
                 trial = list(params)
                 trial[k] += sign * steps[k]
-                score = _score(sil, fit.preset, trial, settings)
+                score = placement_score(sil, fit.preset, trial, settings)
                 if score > best:
                     best, params, improved = score, trial, True
                     break
@@ -145,7 +148,7 @@ def _refine(sil: _Silhouettes, fit: _Fit, box, settings: SilhouetteSettings) -> 
             steps = [s / 2 for s in steps]
             if steps[1] < 0.5 / sil.scale and steps[3] < math.radians(1):
                 break
-    return _Fit(best, fit.preset, tuple(params))
+    return PlacementFit(best, fit.preset, tuple(params))
 
 
 def fit_silhouette(model, mask: np.ndarray, box: tuple[float, float, float, float],
@@ -161,19 +164,19 @@ def fit_silhouette(model, mask: np.ndarray, box: tuple[float, float, float, floa
         pose = torch.cat([model.pose_from_dict(p) for p in poses])
         posed = model.articulate(BodyParams(pose=pose), full=False, proxy=True)
     verts = posed.proxy_vertices.cpu().numpy().astype(np.float64)  # (P, Vp, 3)
-    sil = _Silhouettes(verts, model.proxy_faces.cpu().numpy(), mask, box, settings)
+    sil = Silhouettes(verts, model.proxy_faces.cpu().numpy(), mask, box, settings)
     fits = []
     for p in range(len(poses)):
         for yaw in settings.yaws_deg:
             for start in _starts(sil, box, p, math.radians(yaw)):
-                fits.append(_Fit(_score(sil, p, start, settings), p, start))
+                fits.append(PlacementFit(placement_score(sil, p, start, settings), p, start))
     fits.sort(key=lambda f: -f.iou)
     seen, chosen = set(), []
     for f in fits:  # the best start of each of the best (preset, yaw) pairs
         if (f.preset, f.params[3]) not in seen and len(chosen) < settings.refined:
             seen.add((f.preset, f.params[3]))
             chosen.append(f)
-    best = max((_refine(sil, f, box, settings) for f in chosen), key=lambda f: f.iou)
+    best = max((refine_placement(sil, f, box, settings) for f in chosen), key=lambda f: f.iou)
     log_s, u0, v0, yaw, roll = best.params
     sigma = math.exp(log_s)
     cam = WeakPerspective(sigma, (u0 - camera.cx) / sigma, (v0 - camera.cy) / sigma)
