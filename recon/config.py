@@ -62,8 +62,8 @@ _GROUPS = _ablations_by_group()
 PAPER_ABLATIONS = _GROUPS["paper"]
 EXTRA_ABLATIONS = _GROUPS["extra"]
 ABLATIONS = (*_GROUPS["none"], *PAPER_ABLATIONS, *EXTRA_ABLATIONS)
-EXTRAS = ("pruned_search", "depth_search", "pair_depth", "collision_ramp", "reprojection",
-          "human_scale_prior",
+EXTRAS = ("pruned_search", "subset_bound", "depth_search", "pair_depth", "collision_ramp",
+          "reprojection", "human_scale_prior",
           "depth_prior", "iou_subset", "occluder_order", "ground_plane", "contact_evidence")
 DETECTORS = ("colour_key", "coco")
 BODY_MODELS = ("anny", "smplx")
@@ -281,7 +281,7 @@ _EXTRA_RANGES = {  # (extra, key): (lo, hi)
     ("depth_prior", "people_sigma"): (1e-3, None), ("occluder_order", "margin"): (0.0, 1.0),
     ("occluder_order", "quantile"): (0.0, 1.0),
     ("pruned_search", "hypotheses"): (1, None), ("pruned_search", "survivors"): (1, None),
-    ("pruned_search", "iterations"): (0, None),
+    ("pruned_search", "iterations"): (0, None), ("subset_bound", "reach"): (0.0, None),
     ("ground_plane", "people_sigma"): (1e-3, None), ("ground_plane", "object_sigma"): (1e-3, None),
     ("ground_plane", "gate"): (0.0, None), ("ground_plane", "weight"): (0.0, None),
     ("contact_evidence", "weight"): (0.0, None), ("contact_evidence", "delta"): (1e-4, None),

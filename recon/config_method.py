@@ -179,6 +179,15 @@ class PrunedSearchExtra:
 
 
 @dataclass
+class SubsetBoundExtra:
+    """Object stage: an occluder the boxes name counts only if its mask comes within
+    ``reach`` pixels of the object's visible mask (``recon.perception.occluders``)."""
+
+    enabled: bool = False
+    reach: float = MISSING  # pixels
+
+
+@dataclass
 class OccluderOrderExtra:
     """Joint stage: an object whose chosen occluder subset removed people first slides back
     along its viewing rays until it lies ``margin`` metres behind them where they overlap
@@ -231,6 +240,7 @@ class Extras:
     depth_prior: DepthPriorExtra = field(default_factory=DepthPriorExtra)
     iou_subset: IouSubsetExtra = field(default_factory=IouSubsetExtra)
     pruned_search: PrunedSearchExtra = field(default_factory=PrunedSearchExtra)
+    subset_bound: SubsetBoundExtra = field(default_factory=SubsetBoundExtra)
     occluder_order: OccluderOrderExtra = field(default_factory=OccluderOrderExtra)
     ground_plane: GroundPlaneExtra = field(default_factory=GroundPlaneExtra)
     contact_evidence: ContactEvidenceExtra = field(default_factory=ContactEvidenceExtra)

@@ -162,7 +162,8 @@ def _candidates(inp, detections, k, settings: StageSettings, cache, tracker) -> 
         inp.image, detections, k, redetect.detector,
         make_inpainter(occ["inpainter"], **inpainter_params(occ)),
         iou_threshold=float(occ["iou_threshold"]), max_occluders=int(occ["max_occluders"]),
-        dilate=int(occ["dilate"]), cache=cache, crop_expansion=0.3)
+        dilate=int(occ["dilate"]), cache=cache, crop_expansion=0.3,
+        reach=settings.objects.occluder_reach)
     out = []
     for n, sub in enumerate(refinement.subsets):
         if tracker is not None and n > 0:

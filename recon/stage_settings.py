@@ -63,7 +63,9 @@ def object_settings(cfg) -> ObjectStageSettings:
     return ObjectStageSettings(search=search, exemplars=int(ob.exemplars),
                                use_eta=bool(ob.eta),
                                subset_rule="iou" if _on(cfg, "iou_subset") else "loss",
-                               pruned=pruned)
+                               pruned=pruned,
+                               occluder_reach=float(cfg.method.extras.subset_bound.reach)
+                               if _on(cfg, "subset_bound") else None)
 
 
 def _loss_base(cfg) -> dict:

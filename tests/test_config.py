@@ -98,6 +98,7 @@ def test_ours_is_the_paper_with_every_extra_switched_on():
     assert o.joint.occluder_order and (o.joint.occluder_margin, o.joint.occluder_quantile) == \
         (0.1, 0.9)
     assert o.objects.subset_rule == "iou"
+    assert p.objects.occluder_reach is None and o.objects.occluder_reach == 3.0
     assert p.objects.pruned is None and (o.objects.pruned.hypotheses, o.objects.pruned.iterations) \
         == (p.objects.search.hypotheses, p.objects.search.iterations)  # PHOSA's draw and steps
 
@@ -135,6 +136,7 @@ def test_the_paper_is_phosa_plus_its_additions():
     ("no_occluder_order", lambda s: not s.joint.occluder_order),
     ("no_iou_subset", lambda s: s.objects.subset_rule == "loss"),
     ("no_pruned_search", lambda s: s.objects.pruned is None),
+    ("no_subset_bound", lambda s: s.objects.occluder_reach is None),
     ("no_ground_plane", lambda s: s.joint.ground is None and "ground" not in s.joint.loss.terms),
     ("no_contact_evidence", lambda s: "contact" not in s.joint.loss.terms
      and {"inter", "inter_part"} <= s.joint.loss.terms),
@@ -145,7 +147,7 @@ def test_each_extra_ablation_turns_off_only_its_extra(ablation, check):
     full = _settings()
     ablated = _settings([f"ablation={ablation}"])
     assert check(ablated) and not check(full)
-    object_stage = ("no_iou_subset", "no_pruned_search")
+    object_stage = ("no_iou_subset", "no_pruned_search", "no_subset_bound")
     stages = ("humans", "joint") if ablation not in object_stage else ("objects",)
     changed = {stage for stage in ("humans", "joint", "objects")
                if asdict(getattr(full, stage)) != asdict(getattr(ablated, stage))}
@@ -313,6 +315,8 @@ def test_cache_dir_follows_the_environment(monkeypatch, tmp_path):
     ("method.extras.reprojection.joint=-1", "method.extras.reprojection.joint"),
     ("method.extras.occluder_order.margin=-0.1", "method.extras.occluder_order.margin"),
     ("method.extras.occluder_order.quantile=1.5", "method.extras.occluder_order.quantile"),
+    ("method.extras.pruned_search.survivors=0", "method.extras.pruned_search.survivors"),
+    ("method.extras.subset_bound.reach=-1", "method.extras.subset_bound.reach"),
 ])
 def test_validation_names_the_bad_key(override, key):
     with pytest.raises(ReconError, match=f"'{key}'"):

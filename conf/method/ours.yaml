@@ -19,6 +19,9 @@
 #   PHOSA's `hypotheses` starting rotations with one forward render and refines only the
 #   `survivors` best of each exemplar by PHOSA's `iterations` steps (the same fit as the full
 #   search whenever its winner starts among them);
+# - subset_bound (recon.perception.occluders): an occluder the boxes name counts only if its
+#   mask comes within `reach` px of the object's visible mask (one whose mask is far cannot
+#   hide any of it): fewer occluder subsets to inpaint, re-detect and search;
 # - iou_subset (recon.optimize.subset_rule): the occluder subset whose fit has the best soft
 #   IoU with its own target wins, not the lowest L_occ-sil (benchmarks/occlusion.py);
 # - occluder_order (recon.optimize.occluder_order): an object whose chosen subset removed
@@ -72,6 +75,14 @@ extras:
     hypotheses: 2000  # PHOSA's draw, each scored once
     survivors: 32  # chosen on synth-v3's tuning split (benchmarks/pruned_search.py)
     iterations: 50  # PHOSA's steps
+  subset_bound:
+    enabled: true
+    # 1 + occlusion.dilate: on synth-v3's tune / tune-occluded splits every instance that hides
+    # part of an object has its mask within 1 px of the object's visible mask (61 of 61,
+    # benchmarks/subset_bound.py); the detector's masks on photos are inexact by about the
+    # inpainting hole's dilation (2 px). On the 24 COCO photos it cuts 13 of the 57
+    # box-named occluders.
+    reach: 3.0
   iou_subset:
     enabled: true
   occluder_order:

@@ -48,6 +48,9 @@ class ObjectStageSettings:
     use_eta: bool  # keep = eta (else every pixel counts)
     subset_rule: str = "loss"  # SUBSET_RULES
     pruned: PrunedSearchSettings | None = None  # ours' pruned search (None: PHOSA's)
+    # ours' subset bound: occluders count only with masks this near (px) the object's mask
+    # (None: every occluder the boxes name; recon.perception.occluders.near_occluders)
+    occluder_reach: float | None = None
 
 
 @dataclass(frozen=True)

@@ -1,10 +1,18 @@
 """Which instances occlude an object (box IoU above a threshold), and the subsets of them
-that the occlusion-aware fit tries to remove."""
+that the occlusion-aware fit tries to remove.
+
+Ours' subset bound (``near_occluders``): an occluder can hide part of an object only along
+the object's visible outline, so one whose mask stays more than ``reach`` pixels from the
+object's visible mask (its box overlapping, its mask far) is no occluder of it; with M
+occluders the fit tries 2^M subsets, so each one cut halves the searches."""
 
 from __future__ import annotations
 
 import itertools
 from collections.abc import Sequence
+
+import numpy as np
+from scipy.ndimage import distance_transform_edt
 
 from recon.errors import input_error
 from recon.perception.detection import Box
@@ -48,3 +56,26 @@ def occluder_subsets(occluders: Sequence[int]) -> list[tuple[int, ...]]:
     occluded mask) comes first and the full set last."""
     return [combo for size in range(len(occluders) + 1)
             for combo in itertools.combinations(tuple(occluders), size)]
+
+
+def mask_gap(mask: np.ndarray, other: np.ndarray) -> float:
+    """The Euclidean distance (pixels, between pixel centres) from ``mask`` to the nearest
+    pixel of ``other`` (both (H, W) bool): 0 where they overlap, 1 where they touch side on;
+    inf when either is empty. Computed on the window holding both."""
+    if not mask.any() or not other.any():
+        return float("inf")
+    rows = np.flatnonzero(mask.any(1) | other.any(1))
+    cols = np.flatnonzero(mask.any(0) | other.any(0))
+    window = (slice(rows[0], rows[-1] + 1), slice(cols[0], cols[-1] + 1))
+    distance = distance_transform_edt(~other[window])
+    return float(distance[mask[window]].min())
+
+
+def near_occluders(masks: Sequence[np.ndarray], index: int,
+                   occluders: Sequence[tuple[int, float]], reach: float
+                   ) -> list[tuple[int, float]]:
+    """The (instance, IoU) of ``occluders`` whose masks come within ``reach`` pixels of
+    instance ``index``'s mask (``mask_gap`` <= reach), in their order."""
+    if not reach >= 0:
+        raise input_error("occluders", "reach", reach, "a distance in pixels >= 0")
+    return [(j, iou) for j, iou in occluders if mask_gap(masks[j], masks[index]) <= reach]

@@ -33,7 +33,12 @@ from recon.errors import input_error
 from recon.perception.detection import Detection, Detector, check_rgb_image
 from recon.perception.inpaint import Inpainter
 from recon.perception.masks import dilate_mask, no_occlusion_indicator, union_masks
-from recon.perception.occluders import box_iou, find_occluders, occluder_subsets
+from recon.perception.occluders import (
+    box_iou,
+    find_occluders,
+    near_occluders,
+    occluder_subsets,
+)
 
 log = logging.getLogger(__name__)
 CACHE_NAMESPACE = "inpaint"
@@ -123,8 +128,11 @@ def refine_object_masks(image: np.ndarray, detections: Sequence[Detection], obje
                         detector: Detector, inpainter: Inpainter, iou_threshold: float = 0.3,
                         max_occluders: int = 4, dilate: int = 2,
                         cache: DiskCache | None = None,
-                        crop_expansion: float | None = 0.3) -> ObjectRefinement:
-    """Try every subset of object ``object_index``'s occluders (see the module docstring).
+                        crop_expansion: float | None = 0.3,
+                        reach: float | None = None) -> ObjectRefinement:
+    """Try every subset of object ``object_index``'s occluders (see the module docstring);
+    with ``reach``, only occluders whose masks come within it (pixels) of the object's mask
+    (``recon.perception.occluders.near_occluders``).
 
     ``image`` (H, W, 3) uint8 RGB; ``detections`` its instances, masks (H, W) bool.
     Returns an `ObjectRefinement` with 2^M subset results, M = number of occluders.
@@ -144,7 +152,10 @@ def refine_object_masks(image: np.ndarray, detections: Sequence[Detection], obje
         raise input_error("refine", "crop_expansion", crop_expansion, "None or a number >= 0")
     target = detections[object_index]
     occluders = find_occluders([d.bbox for d in detections], object_index, iou_threshold,
-                               max_occluders)
+                               max_occluders if reach is None else len(detections))
+    if reach is not None:  # ours' subset bound: only occluders near the object's mask
+        occluders = near_occluders([d.mask for d in detections], object_index, occluders,
+                                   reach)[:max_occluders]
     occ_ids = tuple(j for j, _ in occluders)
     others = union_masks([d.mask for k, d in enumerate(detections) if k != object_index],
                          full_shape)
