@@ -36,7 +36,9 @@ def test_unknown_option_exits_non_zero_listing_the_options(tmp_path):
     assert "no_collision" in done.stderr and "Traceback" not in done.stderr
 
 
-def test_ablation_grid_gives_51_isolated_jobs_that_each_record_their_failure(tmp_path):
+def test_ablation_grid_gives_isolated_jobs_that_each_record_their_failure(tmp_path):
+    from recon.config import ABLATIONS
+
     empty = tmp_path / "no_scenes"
     empty.mkdir()
     done = recon_run(["-m", "+experiment=ablation_grid", f"data.root={empty}", "tracker=none"],
@@ -45,7 +47,7 @@ def test_ablation_grid_gives_51_isolated_jobs_that_each_record_their_failure(tmp
     jobs = sorted(p.parent for p in (tmp_path / "multirun" / "ablation_grid").glob(
         "*/status.json"))
     names = {p.name for p in jobs}
-    assert len(names) == 51  # every ablation (paper's and extras') x 3 thresholds
+    assert len(names) == 3 * len(ABLATIONS)  # every ablation (paper's and extras') x 3 thresholds
     assert "ablation=no_occ_sil,occlusion.iou_threshold=0.3,tracker=none" in names
     assert "ablation=no_depth_prior,occlusion.iou_threshold=0.1,tracker=none" in names
     assert "ablation=no_occluder_order,occlusion.iou_threshold=0.0,tracker=none" in names
