@@ -14,6 +14,7 @@ from recon.config import (
     EXTRA_ABLATIONS,
     EXTRAS,
     METHODS,
+    OPTIONAL_EXTRAS,
     PAPER_ABLATIONS,
     validate,
 )
@@ -137,7 +138,6 @@ def test_the_paper_is_phosa_plus_its_additions():
     ("no_iou_subset", lambda s: s.objects.subset_rule == "loss"),
     ("no_pruned_search", lambda s: s.objects.pruned is None),
     ("no_subset_bound", lambda s: s.objects.occluder_reach is None),
-    ("no_ground_plane", lambda s: s.joint.ground is None and "ground" not in s.joint.loss.terms),
     ("no_contact_evidence", lambda s: "contact" not in s.joint.loss.terms
      and {"inter", "inter_part"} <= s.joint.loss.terms),
 ])
@@ -155,6 +155,14 @@ def test_each_extra_ablation_turns_off_only_its_extra(ablation, check):
     cfg = compose_config([f"ablation={ablation}"])
     assert cfg.ablation.group == "extra" and ablation in EXTRA_ABLATIONS
     assert cfg.method.extras[ablation.removeprefix("no_")].enabled is False
+
+
+def test_the_ground_plane_is_off_in_ours_until_switched_on():
+    assert "ground_plane" in OPTIONAL_EXTRAS and "ground_plane" not in EXTRAS
+    assert not compose_config().method.extras.ground_plane.enabled
+    off, on = _settings(), _settings(["method.extras.ground_plane.enabled=true"])
+    assert off.joint.ground is None and "ground" not in off.joint.loss.terms
+    assert on.joint.ground is not None and "ground" in on.joint.loss.terms
 
 
 def test_ablation_groups_name_the_report_blocks():

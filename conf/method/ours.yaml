@@ -90,7 +90,10 @@ extras:
     margin: 0.1  # tune-occluded: 0 / 0.1 / 0.2 / 0.3 gave centroid 0.663 / 0.656 / 0.687 / 0.707 m
     quantile: 0.9  # tune-occluded at margin 0.1: 0.5 / 0.9 / 1.0 gave 0.697 / 0.656 / 0.702 m
   ground_plane:
-    enabled: true
+    # off: on 8 scenes of synth-v3's tuning split it lowered PCDR 80.8 -> 68.3 % and raised the
+    # people's median error 0.356 -> 0.375 m at 2.3x the time (its settings untuned); try it
+    # with method.extras.ground_plane.enabled=true
+    enabled: false
     people_sigma: 0.06  # the regressor's depth error (synth-v2's calibration: ~6 %)
     object_sigma: 0.2  # a silhouette-fitted object's: its category's real size spread
     gate: 3.0
