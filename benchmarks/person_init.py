@@ -1,12 +1,13 @@
 """The person initialisers of ``recon-prepare`` on real photos: BlazePose (anny fitted to its
-landmarks, the silhouette fit where they are implausible) against the silhouette fit alone.
+landmarks and placed again against the person's mask, the silhouette fit where they are
+implausible) against the silhouette fit alone.
 
     ANNY_CACHE_DIR=~/.cache/anny OMP_NUM_THREADS=1 \\
         /usr/bin/time -v python benchmarks/person_init.py [--data DIR] [--method M]
 
-On every photo of ``DIR`` (default /work/shared/data/coco-persons: COCO-2017 photos with
-COCO's instance polygons in ``<id>.txt``, YOLO-seg lines with COCO's 1-90 category ids) each
-person instance is initialised from its polygon's box in two settings:
+On every photo of ``DIR`` (default recon/inputs/coco_persons, the built-in suite: COCO-2017
+photos with COCO's instance polygons in ``<id>.txt``, YOLO-seg lines with COCO's 1-90
+category ids) each person instance is initialised from its polygon's box in two settings:
 
 - ``mask``: the detector gave COCO's mask (the silhouette fit sees the very mask it is
   scored on, so its IoU is an optimistic bound);
@@ -101,7 +102,8 @@ def _run(method: str, photo, persons, from_box: bool):
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--data", type=Path, default=Path("/work/shared/data/coco-persons"))
+    p.add_argument("--data", type=Path,
+                   default=Path(__file__).parents[1] / "recon" / "inputs" / "coco_persons")
     p.add_argument("--method", choices=("both", "blazepose", "silhouette"), default="both")
     p.add_argument("--limit", type=int, help="the first N photos only")
     args = p.parse_args()
@@ -159,6 +161,8 @@ def _kind(reason: str) -> str:
         return "too few landmarks visible"
     if " m (expected" in reason:
         return "a limb out of range"
+    if "visible landmarks on the person" in reason:
+        return "landmarks off the person's mask or box"
     return reason.split(" (")[0].split(" 0.")[0].split(" -")[0]
 
 
