@@ -2,7 +2,8 @@
 
 A view fitted around every vertex of a scene with one object 30 m off shows the rest as dots.
 The framing holds every instance whose centre lies within :data:`FRAME_REACH` times the
-instances' median distance from their median centre (never less than :data:`FRAME_MIN_M`);
+instances' median distance from their median centre (never less than :data:`FRAME_MIN_M`,
+never more than :data:`FRAME_MAX_M`: a photo's far-off figures would make the rest dots);
 the others are left out and named by the picture that leaves them out.
 """
 
@@ -14,6 +15,7 @@ from recon.scene import Scene
 
 FRAME_REACH = 3.0  # times the median distance of the instances from their median centre
 FRAME_MIN_M = 2.5  # the framed radius is never smaller (metres)
+FRAME_MAX_M = 8.0  # ... and never larger
 
 
 def framed_instances(states: dict[str, Scene]) -> dict[str, list[int]]:
@@ -25,6 +27,6 @@ def framed_instances(states: dict[str, Scene]) -> dict[str, list[int]]:
         return {st: [] for st in states}
     middle = np.median(every, axis=0)
     spread = float(np.median(np.linalg.norm(every - middle, axis=1)))
-    reach = max(FRAME_MIN_M, FRAME_REACH * spread)
+    reach = min(FRAME_MAX_M, max(FRAME_MIN_M, FRAME_REACH * spread))
     return {st: [k for k, c in enumerate(cs) if np.linalg.norm(c - middle) <= reach]
             for st, cs in centres.items()}

@@ -56,3 +56,8 @@ def test_views_draw_only_the_framed_instances():
     # the framed boxes fill a visible share of the side view (they would be dots if the
     # far box at 40 m were framed too)
     assert (np.abs(side.astype(int) - 235).sum(-1) > 30).mean() > 0.05
+
+
+def test_a_photo_spread_over_tens_of_metres_frames_the_near_group():
+    scene = _scene([(0, 0, 5), (1, 0, 6), (-1, 0, 5.5), (3, 0, 7), (0, 0, 30), (2, 0, 45)])
+    assert framed_instances({"result": scene}) == {"result": [0, 1, 2, 3]}
