@@ -3,7 +3,8 @@
 A view fitted around every vertex of a scene with one object 30 m off shows the rest as dots.
 The framing holds every instance whose centre lies within :data:`FRAME_REACH` times the
 instances' median distance from their median centre (never less than :data:`FRAME_MIN_M`,
-never more than :data:`FRAME_MAX_M`: a photo's far-off figures would make the rest dots);
+never more than :data:`FRAME_MAX_M` or :data:`FRAME_DEPTH_SHARE` of their median depth,
+whichever is larger: a photo's far-off figures would make the rest dots);
 the others are left out and named by the picture that leaves them out.
 """
 
@@ -15,7 +16,8 @@ from recon.scene import Scene
 
 FRAME_REACH = 3.0  # times the median distance of the instances from their median centre
 FRAME_MIN_M = 2.5  # the framed radius is never smaller (metres)
-FRAME_MAX_M = 8.0  # ... and never larger
+FRAME_MAX_M = 8.0  # ... and never larger than this or FRAME_DEPTH_SHARE x the median depth
+FRAME_DEPTH_SHARE = 0.5
 
 
 def framed_instances(states: dict[str, Scene]) -> dict[str, list[int]]:
@@ -27,6 +29,7 @@ def framed_instances(states: dict[str, Scene]) -> dict[str, list[int]]:
         return {st: [] for st in states}
     middle = np.median(every, axis=0)
     spread = float(np.median(np.linalg.norm(every - middle, axis=1)))
-    reach = min(FRAME_MAX_M, max(FRAME_MIN_M, FRAME_REACH * spread))
+    cap = max(FRAME_MAX_M, FRAME_DEPTH_SHARE * float(np.median(every[:, 2])))
+    reach = min(cap, max(FRAME_MIN_M, FRAME_REACH * spread))
     return {st: [k for k, c in enumerate(cs) if np.linalg.norm(c - middle) <= reach]
             for st, cs in centres.items()}

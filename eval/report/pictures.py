@@ -216,7 +216,7 @@ def scene_picture(job: Job, scene: str, path: Path, size: int = 384, title: str 
     drawn = shared_views(states, job.method, size)
     views = drawn.pictures
     cols = ("overlay", "side", "top")
-    fig = new_figure((4.0 * len(cols), 3.7 * len(states) + 0.3 * bool(drawn.left_out)))
+    fig = new_figure((4.0 * len(cols), 3.7 * len(states) + 0.5 * bool(drawn.left_out)))
     axes = fig.subplots(len(states), len(cols), squeeze=False)
     for row, state in enumerate(states):
         for col, view in enumerate(cols):
@@ -232,10 +232,13 @@ def scene_picture(job: Job, scene: str, path: Path, size: int = 384, title: str 
     fig.suptitle(f"{scene} ({job.label}){' — ' + title if title else ''}\n{legend}; {props}"
                  f"dark bar = {_metres(drawn.scale_m)}", fontsize=9)
     if drawn.left_out:
-        fig.text(0.5, 0.005, "outside the side and top views: " + "; ".join(drawn.left_out[:6])
-                 + (f"; and {len(drawn.left_out) - 6} more" if len(drawn.left_out) > 6 else ""),
-                 ha="center", va="bottom", fontsize=7)
-    fig.tight_layout(rect=(0, 0.03 if drawn.left_out else 0, 1, 1))
+        import textwrap
+
+        named = "outside the side and top views: " + "; ".join(drawn.left_out[:8]) + (
+            f"; and {len(drawn.left_out) - 8} more" if len(drawn.left_out) > 8 else "")
+        fig.text(0.5, 0.005, "\n".join(textwrap.wrap(named, 170)), ha="center", va="bottom",
+                 fontsize=7)
+    fig.tight_layout(rect=(0, 0.06 if drawn.left_out else 0, 1, 1))
     save_figure(fig, path)
 
 
