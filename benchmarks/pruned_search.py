@@ -2,7 +2,7 @@
 alone (people as the regressor placed them, objects as stage 2 fitted them).
 
     python benchmarks/pruned_search.py [--split tune] [--scenes N] [--survivors 16,32,64]
-        [--variant NAME=OVERRIDE[,OVERRIDE] ...]
+        [--variant NAME=OVERRIDE[,OVERRIDE] ...] [--save DIR] [--merge DIR]
 
 On the first N scenes with objects of the synth suite's split (``data.split``; tune
 settings on ``tune`` only), each variant (``full``: ``ablation=no_pruned_search``; ``K=k``:
@@ -11,13 +11,17 @@ torch thread). Prints per variant: the objects' centroid error (median and mean 
 objects, m), the catastrophe rate (``eval.metrics.catastrophes``), the symmetric rotation
 error (median, mean, deg), the share of objects whose fit is the full search's (the same
 search loss within 1e-5), the pose searches and the object stage's CPU seconds per scene
-(median and mean).
+(median and mean). ``--save DIR`` writes each variant's rows to DIR/<variant>.json as it
+finishes; ``--merge DIR`` prints the table of every variant saved there (e.g. the full search
+and the pruned ones measured by two processes).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import time
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -83,7 +87,15 @@ def main() -> None:
     p.add_argument("--variant", nargs="*", default=[], metavar="NAME=OVERRIDES",
                    help="extra variants: a name, '=', config overrides joined by commas")
     p.add_argument("--no-full", action="store_true", help="leave out the full search")
+    p.add_argument("--save", type=Path, help="write each variant's rows here")
+    p.add_argument("--merge", type=Path, help="print the table of the variants saved here")
     args = p.parse_args()
+    if args.merge is not None:
+        saved = {f.stem: json.loads(f.read_text()) for f in sorted(args.merge.glob("*.json"))}
+        if "full" in saved:
+            saved = {"full": saved.pop("full"), **saved}
+        print_table(args.split, saved)
+        return
     torch.set_num_threads(1)
     base = ["method=ours", "tracker=none", "cache.enabled=false", f"data.split={args.split}",
             "data.suite_scenes=null"]
@@ -101,8 +113,16 @@ def main() -> None:
         cfg = compose_config([*base, *overrides])
         results[name] = [object_stage(f, cfg, model, library) for f in folders]
         print(f"{name}: {sum(r['cpu'] for r in results[name]):.0f} CPU s", flush=True)
-    n = sum(len(r["objects"]) for r in next(iter(results.values())))
-    print(f"\nsynth {args.split}: {len(folders)} scenes, {n} objects, object stage alone")
+        if args.save is not None:
+            args.save.mkdir(parents=True, exist_ok=True)
+            (args.save / f"{name}.json").write_text(json.dumps(results[name], default=float))
+    print_table(args.split, results)
+
+
+def print_table(split: str, results: dict[str, list[dict]]) -> None:
+    rows = next(iter(results.values()))
+    n = sum(len(r["objects"]) for r in rows)
+    print(f"\nsynth {split}: {len(rows)} scenes, {n} objects, object stage alone")
     print("| variant | centroid median m | centroid mean m | catastrophes % | rot median deg "
           "| rot mean deg | fit = full search's | searches / scene | CPU s / scene median "
           "| mean |")

@@ -15,7 +15,8 @@ reconstruct_scene``, cold: no disk cache, one torch thread) with the job config 
   the regressor output matched to its box;
 - ``--synth N``: the first N scenes of the built-in synthetic suite (``data.split``).
 
-Prints one row per scene (people, objects, seconds per stage, CPU seconds, the peak memory
+Prints one row per scene (people, objects, seconds per stage, CPU seconds, the object
+stage's pose searches (one per distinct target, all its exemplars together), the peak memory
 of the stage that peaked, and the stage that dominates; the first scene runs once before,
 uncounted, so that one-off start-up is in no row), then, per objects count, how the
 total grows with people (seconds per added person between sizes). With ``--profile`` each
@@ -134,6 +135,8 @@ def run_scene(folder: Path, cfg, profile: bool) -> dict:
     peaks = {}
     for record in outcome.stages:
         row[f"{record.name}_s"] = record.seconds
+        if record.name == "objects":
+            row["searches"] = record.meta.get("searches", 0)
         if record.peak_mb is not None:
             peaks[record.name] = record.peak_mb
     row["peak_mb"] = max(peaks.values()) if peaks else float("nan")
@@ -157,7 +160,7 @@ def _fmt(value) -> str:
 
 def print_table(rows: list[dict], profile: bool) -> None:
     cols = (["source", "scene", "people", "objects"] + [f"{s}_s" for s in STAGES]
-            + ["total_s", "cpu_s", "peak_mb", "peak_stage", "dominant_stage"]
+            + ["total_s", "cpu_s", "searches", "peak_mb", "peak_stage", "dominant_stage"]
             + (["dominant_term", "term_share"] if profile else []))
     print("| " + " | ".join(cols) + " |")
     print("|" + "---|" * len(cols))
