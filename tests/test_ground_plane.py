@@ -180,8 +180,8 @@ def test_ours_joint_stage_places_people_on_the_plane_and_records_it(body_model):
     errors = {"h0": 1.08, "h1": 0.94, "h2": 0.93}
     spots = {"h0": (-1.2, 5.0), "h1": (0.4, 6.0), "h2": (1.5, 7.5)}
     people = [_person(body_model, "standing", *spots[i], k, i, camera) for i, k in errors.items()]
-    settings = dataclasses.replace(stage_settings(compose_config(["tracker=none"])).joint,
-                                   iterations=1)
+    settings = dataclasses.replace(stage_settings(compose_config(
+        ["tracker=none", "method.extras.ground_plane.enabled=true"])).joint, iterations=1)
     assert settings.ground is not None and "ground" in settings.loss.terms
     record = optimise_joint(people, [], grids_for_people(people, None), [], camera, settings)
     meta = record.meta["ground_plane"]
