@@ -12,6 +12,7 @@ from test_study_support import make_two_runs
 from eval.study import cli
 from eval.study.build import BuildSettings, build_study
 from eval.study.runs import read_run
+from eval.study.screenshot import start_new_rater as open_as
 from eval.study.server import make_server
 from eval.study.store import DB_FILE, AnswerStore
 
@@ -46,12 +47,7 @@ def wait_next(page, previous: str | None) -> str | None:
 
 def start_new_rater(page, rater: str) -> None:
     """Type a new id, confirm its creation, and answer the practice trial."""
-    page.fill("#rater", rater)
-    page.click("#start-button")
-    page.wait_for_selector("#confirm", state="visible")
-    page.click("#confirm-yes")
-    page.wait_for_function("() => document.body.dataset.trial === 'practice' && "
-                           "document.body.dataset.ready === 'yes'")
+    open_as(page, rater)
     assert page.inner_text("#progress") == "practice"
     page.keyboard.press("ArrowLeft")
 

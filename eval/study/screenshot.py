@@ -20,6 +20,17 @@ ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-f
 RATER = "screenshot"
 
 
+def start_new_rater(page, rater: str) -> None:
+    """On the study's start page: type a new rater id, confirm it, wait for the practice
+    trial (a playwright page)."""
+    page.fill("#rater", rater)
+    page.click("#start-button")
+    page.wait_for_selector("#confirm", state="visible")
+    page.click("#confirm-yes")
+    page.wait_for_function("() => document.body.dataset.trial === 'practice' && "
+                           "document.body.dataset.ready === 'yes'")
+
+
 def screenshot(study: Path, out: Path, width: int = 1400, height: int = 900,
                chromium: Path = CHROMIUM) -> Path:
     """Write a PNG of ``study``'s first real trial page to ``out``."""
@@ -45,12 +56,7 @@ def screenshot(study: Path, out: Path, width: int = 1400, height: int = 900,
                 browser = p.chromium.launch(executable_path=str(chromium), args=ARGS)
                 page = browser.new_page(viewport={"width": width, "height": height})
                 page.goto(f"http://127.0.0.1:{server.server_address[1]}/")
-                page.fill("#rater", RATER)
-                page.click("#start-button")
-                page.wait_for_selector("#confirm", state="visible")
-                page.click("#confirm-yes")
-                page.wait_for_function("() => document.body.dataset.trial === 'practice' "
-                                       "&& document.body.dataset.ready === 'yes'")
+                start_new_rater(page, RATER)
                 page.keyboard.press("ArrowLeft")
                 page.wait_for_function("() => document.body.dataset.ready === 'yes' && "
                                        "document.body.dataset.trial !== 'practice'")
