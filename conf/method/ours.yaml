@@ -73,7 +73,11 @@ extras:
   pruned_search:
     enabled: true
     hypotheses: 2000  # PHOSA's draw, each scored once
-    survivors: 32  # chosen on synth-v3's tuning split (benchmarks/pruned_search.py)
+    # synth-v3 tune, 8 scenes / 9 objects, object stage alone (benchmarks/pruned_search.py):
+    # survivors 8 / 16 / 32 / 64 gave the full search's fit for 67 / 89 / 89 / 89 % of the
+    # objects, centroid mean 0.479 / 0.474 / 0.339 / 0.339 m (full 0.311), catastrophes 1 / 1
+    # / 0 / 0, 3.1 / 3.0 / 3.6 / 5.0 CPU s per scene (full 88.8)
+    survivors: 32
     iterations: 50  # PHOSA's steps
   subset_bound:
     enabled: true
