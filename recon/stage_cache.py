@@ -14,6 +14,7 @@ so its time is never taken for the stage's.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 from collections.abc import Callable
@@ -61,10 +62,28 @@ def _object_key(o: ObjectFit) -> list:
             o.target, o.eta, o.visible_mask, o.scale_mean, o.scale_std, list(o.occluders)]
 
 
+def canonical(value) -> str:
+    """A repr that is the same in every process: sets are sorted (a set's iteration order
+    depends on the process's string-hash seed), dataclasses and mappings by field."""
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        fields = ", ".join(f"{f.name}={canonical(getattr(value, f.name))}"
+                           for f in dataclasses.fields(value))
+        return f"{type(value).__name__}({fields})"
+    if isinstance(value, set | frozenset):
+        return "{" + ", ".join(sorted(canonical(v) for v in value)) + "}"
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{canonical(k)}: {canonical(v)}"
+                               for k, v in sorted(value.items(), key=lambda kv: repr(kv[0]))) + "}"
+    if isinstance(value, list | tuple):
+        return ("[" if isinstance(value, list) else "(") + ", ".join(
+            canonical(v) for v in value) + ("]" if isinstance(value, list) else ")")
+    return repr(value)
+
+
 def stage_key(name: str, people: list[Person], objects: list[ObjectFit], camera,
               settings) -> str:
     parts: list = [name, method_code_version(), camera.K, [camera.width, camera.height],
-                   repr(settings)]
+                   canonical(settings)]
     for p in people:
         parts += _person_key(p)
     for o in objects:
