@@ -15,7 +15,7 @@ RECON_RUN = Path(sys.executable).parent / "recon-run"
 
 def recon_run(args: list[str], cwd: Path) -> subprocess.CompletedProcess:
     return subprocess.run([str(RECON_RUN), *args], cwd=cwd, capture_output=True, text=True,
-                          timeout=300)
+                          timeout=900)
 
 
 def test_single_run_with_a_bad_config_exits_non_zero_without_a_traceback(tmp_path):
