@@ -22,7 +22,7 @@ from eval.metrics.catastrophes import (
     CATASTROPHE_O_REL,
     per_category,
 )
-from eval.report.scene_sets import group_heading, groups_note, scene_groups
+from eval.report.scene_sets import groups_note, tables_per_scene_set
 from eval.report.stats import (
     NOT_AVAILABLE,
     Summary,
@@ -129,14 +129,10 @@ def grouped_tables(sweep: SweepTable, columns: Sequence[Column],
     jobs = compared_jobs(sweep)
     if not jobs:
         return "No job finished with results.\n"
-    labels = row_labels(jobs)
-    groups = scene_groups(sweep, jobs, scenes)
-    lines: list[str] = []
-    for k, group in enumerate(groups):
-        if len(groups) > 1:
-            lines += [f"**{group_heading(group, k)}**", ""]
-        rows = {j.name: group.label(j, labels[j.name]) for j in group.jobs}
-        lines += robust_table(sweep, columns, list(group.jobs), group.scenes, rows) + [""]
+    lines, groups = tables_per_scene_set(
+        sweep, jobs, row_labels(jobs), scenes,
+        lambda group_jobs, group_scenes, rows: robust_table(sweep, columns, group_jobs,
+                                                            group_scenes, rows))
     if len(groups) > 1:
         lines += [groups_note(groups), ""]
     return "\n".join(lines)

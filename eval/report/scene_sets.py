@@ -10,7 +10,7 @@ scenes"). With one scene set there is one table, as before.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from eval.aggregate import Job, SweepTable
@@ -67,3 +67,19 @@ def groups_note(groups: Sequence[SceneGroup]) -> str:
     return (f"The rows ran on {len(groups)} different scene sets, so each set has its own "
             "table, paired over its scenes; a row that ran on more scenes joins a smaller "
             "set's table on that set's scenes (its label says on how many of its own).")
+
+
+def tables_per_scene_set(sweep: SweepTable, jobs: Sequence[Job], labels: dict[str, str],
+                         scenes: Sequence[str] | None,
+                         draw: Callable[[list[Job], Sequence[str], dict[str, str]], list[str]]
+                         ) -> tuple[list[str], list[SceneGroup]]:
+    """``draw(jobs, scenes, row labels)``'s table once per scene set of ``jobs`` (headed when
+    there are several), and the groups."""
+    groups = scene_groups(sweep, jobs, scenes)
+    lines: list[str] = []
+    for k, group in enumerate(groups):
+        if len(groups) > 1:
+            lines += [f"**{group_heading(group, k)}**", ""]
+        rows = {j.name: group.label(j, labels[j.name]) for j in group.jobs}
+        lines += draw(list(group.jobs), group.scenes, rows) + [""]
+    return lines, groups

@@ -17,7 +17,7 @@ import pandas as pd
 
 from eval.aggregate import Job, SweepTable
 from eval.metrics import E_METRICS
-from eval.report.scene_sets import group_heading, groups_note, scene_groups
+from eval.report.scene_sets import groups_note, tables_per_scene_set
 from eval.report.stats import CI_METHOD, NOT_AVAILABLE, Summary, cell, number, summarise
 from eval.rows import merge_line
 from recon.harness.layout import JobLayout
@@ -117,14 +117,10 @@ def table1(sweep: SweepTable, metrics: Sequence[str] = TABLE_METRICS,
     if not jobs:
         return "No job finished with results.\n"
     labels = row_labels(jobs)
-    groups = scene_groups(sweep, jobs, scenes)
-    lines: list[str] = []
-    for k, group in enumerate(groups):
-        if len(groups) > 1:
-            lines += [f"**{group_heading(group, k)}**", ""]
-        rows = {j.name: group.label(j, labels[j.name]) for j in group.jobs}
-        lines += paired_table(sweep, list(group.jobs), metrics, group.scenes, rows)
-        lines.append("")
+    lines, groups = tables_per_scene_set(
+        sweep, jobs, labels, scenes,
+        lambda group_jobs, group_scenes, rows: paired_table(sweep, group_jobs, metrics,
+                                                            group_scenes, rows))
     lines += merge_lines(sweep, jobs, labels) if merges else []
     if len(groups) > 1:
         lines += [groups_note(groups), ""]
