@@ -1,12 +1,13 @@
 """What the occlusion-aware object fit (inpainting, re-detection, subset choice, tau) changes.
 
-    python benchmarks/occlusion.py [--split tune|test|tune-occluded|test-occluded]
+    python benchmarks/occlusion.py [--suite synth-v3|synth-v2]
+                                   [--split tune|test|tune-occluded|test-occluded]
                                    [--variants NAME|KEY=VALUE[,KEY=VALUE] ...]
-                                   [--limit N] [--whole]
+                                   [--limit N] [--whole] [--per-scene]
 
 For each variant (a set of config overrides on ours' object stage alone — ``method=ours``
 with the human and joint stages off: people as the regressor placed them, objects as stage 2
-fitted them), on synth-v2's split (``test-occluded``: 24 held-out scenes of the occluded
+fitted them), on the suite's split (``test-occluded``: 24 held-out scenes of the occluded
 kind, for more than the test split's six), prints per scene kind (occluded, and all kinds)
 the objects' translation error, symmetric rotation error and
 surface error (m), the amodal IoU of the chosen target mask (the object's ground-truth mesh
@@ -22,7 +23,11 @@ centroid error and signed depth error per target.
 ``--whole`` runs the whole method instead (human and joint stages too): the figures are
 then ours' final ones, the joint stage's depth order and contact acting on the fitted objects.
 Noise: each figure comes with a paired bootstrap 95 % interval of its difference from the
-first variant (scenes resampled), so a change inside it is noise.
+first variant (scenes resampled), so a change inside it is noise. Below the table: per
+variant the medians, the scenes where it is better / tied / worse than the first variant
+(centroid error, 1 cm ties; rotation, 5 degree ties) and its flips: scenes whose symmetric
+rotation error exceeds 150 degrees where ``no_inpaint`` (when among the variants) is under 30.
+``--per-scene`` also prints every scene's centroid and rotation error per variant.
 """
 
 from __future__ import annotations
@@ -45,6 +50,7 @@ VARIANTS = {
     "full": [],
     "no_inpaint": ["ablation=no_inpaint"],
     "paper_rule": ["ablation=no_iou_subset"],
+    "visible_rotation": ["method.extras.visible_rotation.enabled=true"],
     "no_occluder_order": ["ablation=no_occluder_order"],
     "tau=0": ["occlusion.iou_threshold=0.0"],
     "tau=0.05": ["occlusion.iou_threshold=0.05"],
@@ -79,7 +85,7 @@ def object_rows(outcome, inp) -> list[dict]:
 
 
 def run_variant(overrides: list[str], folders, whole: bool = False
-                ) -> dict[str, dict[str, list[float]]]:
+                ) -> dict[str, dict[str, list]]:
     stages = [] if whole else ["method.humans.enabled=false", "method.joint.enabled=false"]
     cfg = compose_config(["method=ours", *stages, "tracker=none", *overrides])
     per_kind: dict[str, dict[str, list[float]]] = defaultdict(lambda: defaultdict(list))
@@ -92,6 +98,7 @@ def run_variant(overrides: list[str], folders, whole: bool = False
                                             "surf_err_O_m", "E_HO-depth", "PCDR_HO")}
         for key in ("amodal_iou", "removed"):
             scene[key] = float(np.mean([o[key] for o in objs])) if objs else None
+        scene["scene"] = folder.name
         for kind in (inp.gt.meta["kind"], "all"):
             for key, value in scene.items():
                 per_kind[kind][key].append(value)
@@ -172,7 +179,7 @@ def _longest_dimension(inst) -> float:
 
 def print_oracle(split: str, rows: dict[str, list[dict]]) -> None:
     n = len(rows[ORACLE_TARGETS[0]])
-    print(f"\nsynth-v2 {split}: what bounds the objects' translation ({n} objects; stage 2 "
+    print(f"\n{split}: what bounds the objects' translation ({n} objects; stage 2 "
           "fitted to each target)")
     print("| target | centroid m | signed depth error % | abs depth error % | "
           "fitted silhouette amodal IoU |")
@@ -204,7 +211,8 @@ def _overrides(variant: str) -> list[str]:
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--split", default="tune", choices=tuple(SUITES["synth-v2"].splits))
+    p.add_argument("--suite", default="synth-v3", choices=("synth-v3", "synth-v2"))
+    p.add_argument("--split", default="tune", choices=tuple(SUITES["synth-v3"].splits))
     p.add_argument("--variants", nargs="+", default=list(VARIANTS), metavar="VARIANT",
                    help=f"named ({', '.join(VARIANTS)}) or config overrides joined by "
                         "commas (e.g. method.extras.occluder_order.margin=0.1)")
@@ -214,12 +222,14 @@ def main() -> None:
                         "prior's and at the true size, instead of the variants")
     p.add_argument("--whole", action="store_true",
                    help="run the whole method (human and joint stages too), not stage 2 alone")
+    p.add_argument("--per-scene", action="store_true",
+                   help="print each scene's centroid and rotation error per variant")
     args = p.parse_args()
     torch.set_num_threads(1)
-    root = ensure_suite("synth-v2", args.split)
+    root = ensure_suite(args.suite, args.split)
     folders = find_scenes(compose_config([f"data.root={root}"]))[: args.limit]
     if args.oracle:
-        print_oracle(args.split, oracle_rows(folders))
+        print_oracle(f"{args.suite} {args.split}", oracle_rows(folders))
         return
     overrides = {name: _overrides(name) for name in args.variants}  # a bad one fails first
     results = {}
@@ -229,11 +239,11 @@ def main() -> None:
         print(f"{name}: {time.perf_counter() - t0:.0f} s", flush=True)
     rng = np.random.default_rng(0)
     first = args.variants[0]
-    kinds = ("occluded",) if SUITES["synth-v2"].splits[args.split].kind else ("occluded", "all")
+    kinds = ("occluded",) if SUITES[args.suite].splits[args.split].kind else ("occluded", "all")
     for kind in kinds:
         scope = "whole method" if args.whole else "object stage alone"
-        print(f"\nsynth-v2 {args.split}, kind {kind}, {scope}; mean [95 % interval of the paired "
-              f"difference from {first}] (n scenes)")
+        print(f"\n{args.suite} {args.split}, kind {kind}, {scope}; mean [95 % interval of "
+              f"the paired difference from {first}] (n scenes)")
         print("| variant | " + " | ".join(KEYS) + " |")
         print("|---" * (len(KEYS) + 1) + "|")
         for name in args.variants:
@@ -244,6 +254,48 @@ def main() -> None:
                 cells.append(f"{mean:.3f}" if name == first else
                              f"{mean:.3f} [{lo:+.3f}, {hi:+.3f}] ({n})")
             print(f"| {name} | " + " | ".join(cells) + " |")
+        print_robust(results, args.variants, kind)
+        if args.per_scene:
+            print_per_scene(results, args.variants, kind)
+
+
+def _pairs(a: list, b: list) -> list[tuple[float, float]]:
+    return [(x, y) for x, y in zip(a, b, strict=True) if x is not None and y is not None]
+
+
+def print_robust(results, variants: list[str], kind: str) -> None:
+    """Medians, per-scene wins against the first variant and flips, per variant."""
+    first = variants[0]
+    ref = results["no_inpaint"][kind]["rot_err_sym_deg"] if "no_inpaint" in results else None
+    print(f"\n| variant | median centroid m | median rotation deg | centroid better / tied / "
+          f"worse than {first} | rotation better / tied / worse | flips |")
+    print("|---|---|---|---|---|---|")
+    for name in variants:
+        row = results[name][kind]
+        cells = []
+        for key in ("trans_err_O_m", "rot_err_sym_deg"):
+            vals = [v for v in row[key] if v is not None]
+            cells.append(f"{np.median(vals):.3f}" if vals else "-")
+        for key, tie in (("trans_err_O_m", 0.01), ("rot_err_sym_deg", 5.0)):
+            d = [y - x for x, y in _pairs(results[first][kind][key], row[key])]
+            cells.append(f"{sum(v < -tie for v in d)} / {sum(abs(v) <= tie for v in d)} / "
+                         f"{sum(v > tie for v in d)}")
+        flips = "-" if ref is None else str(sum(
+            r < 30.0 and v > 150.0 for r, v in _pairs(ref, row["rot_err_sym_deg"])))
+        print(f"| {name} | " + " | ".join([*cells, flips]) + " |")
+
+
+def print_per_scene(results, variants: list[str], kind: str) -> None:
+    print("\n| scene | " + " | ".join(f"{v} centroid m / rotation deg" for v in variants)
+          + " |")
+    print("|---" * (len(variants) + 1) + "|")
+    scenes = results[variants[0]][kind]["scene"]
+    for i, scene in enumerate(scenes):
+        cells = []
+        for name in variants:
+            t, r = (results[name][kind][k][i] for k in ("trans_err_O_m", "rot_err_sym_deg"))
+            cells.append("-" if t is None else f"{t:.3f} / {r:.0f}")
+        print(f"| {scene} | " + " | ".join(cells) + " |")
 
 
 if __name__ == "__main__":

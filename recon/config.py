@@ -67,7 +67,7 @@ EXTRAS = ("pruned_search", "subset_bound", "depth_search", "pair_depth", "collis
           "depth_prior", "iou_subset", "occluder_order", "contact_evidence")
 # Extras of ours that are switched off until they earn their place on the tuning split (no
 # ablation: `method.extras.<name>.enabled=true` tries one).
-OPTIONAL_EXTRAS = ("ground_plane",)
+OPTIONAL_EXTRAS = ("ground_plane", "visible_rotation")
 DETECTORS = ("colour_key", "coco")
 BODY_MODELS = ("anny", "smplx")
 INPAINTERS = ("telea", "ns", "biharmonic", "exemplar")
@@ -285,6 +285,7 @@ _EXTRA_RANGES = {  # (extra, key): (lo, hi)
     ("occluder_order", "quantile"): (0.0, 1.0),
     ("pruned_search", "hypotheses"): (1, None), ("pruned_search", "survivors"): (1, None),
     ("pruned_search", "iterations"): (0, None), ("subset_bound", "reach"): (0.0, None),
+    ("visible_rotation", "iterations"): (0, None),
     ("ground_plane", "people_sigma"): (1e-3, None), ("ground_plane", "object_sigma"): (1e-3, None),
     ("ground_plane", "gate"): (0.0, None), ("ground_plane", "weight"): (0.0, None),
     ("contact_evidence", "weight"): (0.0, None), ("contact_evidence", "delta"): (1e-4, None),

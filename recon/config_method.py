@@ -179,6 +179,16 @@ class PrunedSearchExtra:
 
 
 @dataclass
+class VisibleRotationExtra:
+    """Object stage: every inpainted occluder-subset target refines the plain candidate's fit
+    (its rotation; ``iterations`` steps) instead of a pose search of its own
+    (``recon.optimize.visible_rotation``)."""
+
+    enabled: bool = False
+    iterations: int = MISSING  # search-loss steps on each inpainted target
+
+
+@dataclass
 class SubsetBoundExtra:
     """Object stage: an occluder the boxes name counts only if its mask comes within
     ``reach`` pixels of the object's visible mask (``recon.perception.occluders``)."""
@@ -241,6 +251,7 @@ class Extras:
     iou_subset: IouSubsetExtra = field(default_factory=IouSubsetExtra)
     pruned_search: PrunedSearchExtra = field(default_factory=PrunedSearchExtra)
     subset_bound: SubsetBoundExtra = field(default_factory=SubsetBoundExtra)
+    visible_rotation: VisibleRotationExtra = field(default_factory=VisibleRotationExtra)
     occluder_order: OccluderOrderExtra = field(default_factory=OccluderOrderExtra)
     ground_plane: GroundPlaneExtra = field(default_factory=GroundPlaneExtra)
     contact_evidence: ContactEvidenceExtra = field(default_factory=ContactEvidenceExtra)

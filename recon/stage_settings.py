@@ -65,7 +65,9 @@ def object_settings(cfg) -> ObjectStageSettings:
                                subset_rule="iou" if _on(cfg, "iou_subset") else "loss",
                                pruned=pruned,
                                occluder_reach=float(cfg.method.extras.subset_bound.reach)
-                               if _on(cfg, "subset_bound") else None)
+                               if _on(cfg, "subset_bound") else None,
+                               visible_rotation=int(cfg.method.extras.visible_rotation.iterations)
+                               if _on(cfg, "visible_rotation") else None)
 
 
 def _loss_base(cfg) -> dict:

@@ -366,3 +366,47 @@ def test_candidates_with_the_same_target_are_searched_once_with_the_same_result(
                                    StageRecord("objects"), "cpu")[0]
     assert fits[1].loss == alone.loss and fits[1].iou == alone.iou
     assert torch.equal(fits[1].rotation, alone.rotation) and torch.equal(fits[1].uvl, alone.uvl)
+
+
+def test_visible_rotation_orients_an_inpainted_target_by_the_plain_fit(monkeypatch):
+    """Ours' visible_rotation extra: the plain candidate is searched, an inpainted one is not;
+    it starts from the plain fit's rotation and finds the translation its own target implies
+    (the box fit), here the true one for a plain fit given the true rotation 0.58 m off."""
+    import recon.optimize.objects as objects
+    from recon.optimize.pose_search import SearchCrop, SearchResult, refine_hypotheses
+    from recon.optimize.visible_rotation import refit_from_visible
+
+    ex = load_library().get("bench/park")
+    R_true = roma.rotvec_to_rotmat(torch.tensor([0.1, 0.9, -0.05]))
+    t_true = torch.tensor([0.2, 0.5, 5.0])
+    v, faces = torch.tensor(ex.vertices), torch.tensor(ex.faces)
+    with torch.no_grad():
+        full = render_meshes([v @ R_true.T + t_true], faces, CAM,
+                             with_depth=False).coverage[0].numpy()
+    eta = np.ones_like(full)
+    eta[:, :300] = False  # the left of the image hidden by an occluder
+    visible = full & eta
+    search = dataclasses.replace(_ours().objects.search, hypotheses=16, batch=16,
+                                 iterations=3, lr=0.01)
+    off = SearchResult(0.0, R_true, t_true + torch.tensor([0.3, 0.0, 0.5]), 0.0)
+    refit = refit_from_visible([(v, faces)], [off], full, None, visible, CAM, search, 10)[0]
+    assert float((refit.translation - t_true).norm()) < 0.15
+    assert float(roma.rotmat_geodesic_distance(refit.rotation, R_true)) < 0.15  # no turn
+    crop = SearchCrop(full, None, visible, CAM, search, "cpu")
+    start = refine_hypotheses([(v, faces)], [R_true[None]], [off.translation[None]], crop, CAM,
+                              search, 0)[0][0]
+    assert refit.loss < float(start[0])
+
+    settings = dataclasses.replace(_ours().objects, exemplars=1, pruned=None, search=search,
+                                   visible_rotation=10)
+    calls = []
+    searched = objects.pose_search_meshes
+    monkeypatch.setattr(objects, "pose_search_meshes",
+                        lambda *a, **k: calls.append(1) or searched(*a, **k))
+    plain, inpainted = Candidate((), visible, eta, 0), Candidate((2,), full, np.ones_like(full), 1)
+    record = StageRecord("objects")
+    fits = objects.fit_candidates("bench", [ex], [plain, inpainted], visible, CAM, 1.0,
+                                  settings, record, "cpu")
+    assert len(calls) == 1 and record.meta == {"searches": 1, "refits": 1}
+    turn = roma.rotmat_geodesic_distance(fits[1].rotation, fits[0].rotation)
+    assert float(turn) < 0.15  # 10 steps at lr 0.01 turn a rotation by about 0.1 rad at most

@@ -22,6 +22,9 @@
 # - subset_bound (recon.perception.occluders): an occluder the boxes name counts only if its
 #   mask comes within `reach` px of the object's visible mask (one whose mask is far cannot
 #   hide any of it): fewer occluder subsets to inpaint, re-detect and search;
+# - visible_rotation (recon.optimize.visible_rotation): PHOSA's pose search runs on the
+#   detected mask only; each inpainted occluder-subset target refines that fit (its rotation
+#   from the visible pixels) for `iterations` steps instead of searching SO(3) again;
 # - iou_subset (recon.optimize.subset_rule): the occluder subset whose fit has the best soft
 #   IoU with its own target wins, not the lowest L_occ-sil (benchmarks/occlusion.py);
 # - occluder_order (recon.optimize.occluder_order): an object whose chosen subset removed
@@ -89,6 +92,11 @@ extras:
     reach: 3.0
   iou_subset:
     enabled: true
+  visible_rotation:
+    # off until measured on the tuning splits (benchmarks/occlusion.py); try it with
+    # method.extras.visible_rotation.enabled=true
+    enabled: false
+    iterations: 50  # PHOSA's steps per hypothesis
   occluder_order:
     enabled: true
     margin: 0.1  # tune-occluded: 0 / 0.1 / 0.2 / 0.3 gave centroid 0.663 / 0.656 / 0.687 / 0.707 m

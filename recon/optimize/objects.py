@@ -10,7 +10,8 @@ exemplar and the detected mask only.
 The exemplars tried on one target share its crop and are searched together, in one render
 per step (``recon.optimize.pose_search.pose_search_meshes``: each gets its own search's
 result). Ours' ``pruned_search`` extra refines only the best-starting hypotheses
-(``recon.optimize.pruned_search``).
+(``recon.optimize.pruned_search``); its ``visible_rotation`` extra orients every inpainted
+candidate by the plain candidate's fit (``recon.optimize.visible_rotation``).
 
 The pose is R and a translation; the scale stays at the category's prior mean here
 (silhouettes cannot tell scale from depth) and is refined in the joint stage.
@@ -28,10 +29,11 @@ from torch import Tensor
 
 from recon.errors import ReconError
 from recon.optimize.common import StageRecord
-from recon.optimize.pose_search import PoseSearchSettings, pose_search_meshes
+from recon.optimize.pose_search import PoseSearchSettings, SearchResult, pose_search_meshes
 from recon.optimize.pruned_search import PrunedSearchSettings, pruned_pose_search
 from recon.optimize.subset_rule import SUBSET_RULES, choose_fit
 from recon.optimize.subset_rule import better as _better
+from recon.optimize.visible_rotation import refit_from_visible
 from recon.scene import Camera
 
 if TYPE_CHECKING:
@@ -51,6 +53,9 @@ class ObjectStageSettings:
     # ours' subset bound: occluders count only with masks this near (px) the object's mask
     # (None: every occluder the boxes name; recon.perception.occluders.near_occluders)
     occluder_reach: float | None = None
+    # ours' visible_rotation: inpainted candidates refine the plain candidate's fit for this
+    # many steps instead of searching (None: the paper's search per candidate)
+    visible_rotation: int | None = None
 
 
 @dataclass(frozen=True)
@@ -79,23 +84,28 @@ def _mesh(exemplar, device) -> tuple[Tensor, Tensor]:
     return v, torch.tensor(np.asarray(exemplar.faces), dtype=torch.int64, device=device)
 
 
-def fit_exemplars(exemplars, cand: Candidate, visible: np.ndarray, camera: Camera,
-                  scale_mean: float, settings: ObjectStageSettings, record: StageRecord,
-                  device) -> list[FitResult]:
-    """The pose search of every exemplar (at ``scale_mean``) on one candidate target, the
-    exemplars searched together; one fit per exemplar, in their order."""
-    from recon.optimize.state import Placed
-
-    meshes = []
+def _meshes(exemplars, scale_mean: float, device) -> list[tuple[Tensor, Tensor]]:
+    out = []
     for exemplar in exemplars:
         v, faces = _mesh(exemplar, device)
-        meshes.append((v * scale_mean, faces))
+        out.append((v * scale_mean, faces))
+    return out
+
+
+def _search(meshes, cand: Candidate, visible: np.ndarray, camera: Camera,
+            settings: ObjectStageSettings) -> list[SearchResult]:
+    """PHOSA's pose search (or ours' pruned one) of every mesh on one candidate target."""
     keep = cand.eta if settings.use_eta else None
     if settings.pruned is None:
-        found = pose_search_meshes(meshes, cand.target, keep, visible, camera, settings.search)
-    else:
-        found = pruned_pose_search(meshes, cand.target, keep, visible, camera, settings.search,
-                                   settings.pruned)
+        return pose_search_meshes(meshes, cand.target, keep, visible, camera, settings.search)
+    return pruned_pose_search(meshes, cand.target, keep, visible, camera, settings.search,
+                              settings.pruned)
+
+
+def _results(exemplars, cand: Candidate, found: list[SearchResult], camera: Camera,
+             scale_mean: float, record: StageRecord) -> list[FitResult]:
+    from recon.optimize.state import Placed
+
     out = []
     for exemplar, f in zip(exemplars, found, strict=True):
         record.add({"fit_loss": f.loss})
@@ -103,6 +113,15 @@ def fit_exemplars(exemplars, cand: Candidate, visible: np.ndarray, camera: Camer
         out.append(FitResult(exemplar.name, cand, f.rotation, uvl, math.log(scale_mean),
                              f.loss, f.iou))
     return out
+
+
+def fit_exemplars(exemplars, cand: Candidate, visible: np.ndarray, camera: Camera,
+                  scale_mean: float, settings: ObjectStageSettings, record: StageRecord,
+                  device) -> list[FitResult]:
+    """The pose search of every exemplar (at ``scale_mean``) on one candidate target, the
+    exemplars searched together; one fit per exemplar, in their order."""
+    found = _search(_meshes(exemplars, scale_mean, device), cand, visible, camera, settings)
+    return _results(exemplars, cand, found, camera, scale_mean, record)
 
 
 def fit_candidates(category: str, exemplars, candidates: list[Candidate],
@@ -116,9 +135,14 @@ def fit_candidates(category: str, exemplars, candidates: list[Candidate],
     A fit depends on its candidate only through the target and eta, so a candidate whose
     target and eta equal an earlier one's (removing an occluder that does not touch the
     object often re-detects the same mask) takes that candidate's fits as they are: the same
-    result as searching again, at no cost."""
+    result as searching again, at no cost. With ours' ``visible_rotation`` extra
+    (``settings.visible_rotation`` steps) an inpainted candidate refines the plain
+    candidate's fits instead of searching (``recon.optimize.visible_rotation``)."""
     out = []
     searched: dict[tuple[bytes, bytes | None], list[FitResult]] = {}
+    used = exemplars[: settings.exemplars]
+    meshes = _meshes(used, scale_mean, device)
+    plain: list[SearchResult] | None = None  # the plain candidate's fits (visible_rotation)
     for cand in candidates:
         if cand.target.sum() == 0:
             continue
@@ -130,9 +154,16 @@ def fit_candidates(category: str, exemplars, candidates: list[Candidate],
             for f in fits:
                 record.add({"fit_loss": f.loss})
         else:
-            fits = fit_exemplars(exemplars[: settings.exemplars], cand, visible, camera,
-                                 scale_mean, settings, record, device)
-            record.meta["searches"] = record.meta.get("searches", 0) + 1
+            if settings.visible_rotation is not None and cand.subset and plain is not None:
+                found = refit_from_visible(meshes, plain, cand.target, keep, visible, camera,
+                                           settings.search, settings.visible_rotation)
+                record.meta["refits"] = record.meta.get("refits", 0) + 1
+            else:
+                found = _search(meshes, cand, visible, camera, settings)
+                record.meta["searches"] = record.meta.get("searches", 0) + 1
+                if not cand.subset:
+                    plain = found
+            fits = _results(used, cand, found, camera, scale_mean, record)
             searched[key] = fits
         out.append(choose_fit(fits, settings.subset_rule))
     if not out:
