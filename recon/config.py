@@ -103,8 +103,6 @@ class DataConfig:
 @dataclass
 class BodyConfig:
     model: str = "anny"  # anny | smplx
-    topology: str = "default"  # mesh topology of the body model
-    collision_topology: str = "notoes_collapse5pc"  # watertight low-res proxy for collisions
     model_path: str | None = None  # folder of the SMPL-X model files (model=smplx)
 
 
@@ -137,7 +135,6 @@ class OptimConfig:
 @dataclass
 class RenderConfig:
     resolution: int = 160  # long side of the image the losses render at
-    far: float = 100.0  # depth of background pixels
     crop_expansion: float = 0.3  # object crops: square box grown by this fraction
 
 
@@ -221,7 +218,6 @@ def validate(cfg: DictConfig) -> None:
     _check_range("optim.threads", cfg.optim.threads, 1)
     _check_range("tracker.log_every", cfg.tracker.log_every, 1)
     _check_range("render.resolution", cfg.render.resolution, 16)
-    _check_range("render.far", cfg.render.far, 1e-3)
     if cfg.data.limit is not None:
         _check_range("data.limit", cfg.data.limit, 1)
     if cfg.data.get("min_score") is not None:

@@ -51,7 +51,8 @@ def test_run_key_is_stable_and_ignores_runtime_keys():
 
 
 @pytest.mark.parametrize("override", [
-    "method.joint.weights.default.collision=3.0", "ablation=no_depth", "occlusion.iou_threshold=0.5",
+    "method.joint.weights.default.collision=3.0", "ablation=no_depth",
+    "occlusion.iou_threshold=0.5",
     "method=phosa", "optim.seed=1", "data.limit=3", "tracker=none",
 ])
 def test_run_key_changes_with_anything_that_changes_the_result(override):

@@ -1,3 +1,1 @@
 model: anny
-topology: default
-collision_topology: notoes_collapse5pc

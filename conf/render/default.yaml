@@ -1,3 +1,2 @@
 resolution: 160
-far: 100.0
 crop_expansion: 0.3

@@ -3,7 +3,8 @@ an AUTOMATIC forced-choice score from the proxy judge (:mod:`eval.report.judge`)
 
 Ablations come in two blocks: the paper's (:data:`PAPER_ABLATIONS`) and extras. A job's block
 is the ``ablation.group`` of its resolved config (``paper`` | ``extra``) when it has one, else
-whether its name is in :data:`PAPER_ABLATIONS` — the one list of the paper's ablations.
+whether its name is in ``recon.config.PAPER_ABLATIONS`` (the ablation files of group
+``paper``).
 """
 
 from __future__ import annotations
@@ -17,9 +18,9 @@ from eval.report.deltas import ROBUST_DELTAS, paired_delta, scenes_note
 from eval.report.judge import AUTO, check_basis, delta_values, judge_note, judge_pair, judged_cells
 from eval.report.stats import NOT_AVAILABLE, Summary, interval, number, summarise
 from eval.report.tables import TABLE_METRICS, UNITS, usable_jobs
+from recon.config import PAPER_ABLATIONS  # the ablation files whose group is "paper"
 
 REFERENCE = "full"
-PAPER_ABLATIONS = ("no_collision", "no_depth", "no_interaction", "no_occ_sil", "no_inpaint")
 GROUPS = (("paper", "the paper's ablations"), ("extra", "extra ablations"))
 
 
