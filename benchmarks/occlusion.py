@@ -50,7 +50,7 @@ VARIANTS = {
     "full": [],
     "no_inpaint": ["ablation=no_inpaint"],
     "paper_rule": ["ablation=no_iou_subset"],
-    "visible_rotation": ["method.extras.visible_rotation.enabled=true"],
+    "no_visible_rotation": ["ablation=no_visible_rotation"],
     "no_occluder_order": ["ablation=no_occluder_order"],
     "tau=0": ["occlusion.iou_threshold=0.0"],
     "tau=0.05": ["occlusion.iou_threshold=0.05"],

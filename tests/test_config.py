@@ -138,6 +138,7 @@ def test_the_paper_is_phosa_plus_its_additions():
     ("no_iou_subset", lambda s: s.objects.subset_rule == "loss"),
     ("no_pruned_search", lambda s: s.objects.pruned is None),
     ("no_subset_bound", lambda s: s.objects.occluder_reach is None),
+    ("no_visible_rotation", lambda s: s.objects.visible_rotation is None),
     ("no_contact_evidence", lambda s: "contact" not in s.joint.loss.terms
      and {"inter", "inter_part"} <= s.joint.loss.terms),
 ])
@@ -147,7 +148,8 @@ def test_each_extra_ablation_turns_off_only_its_extra(ablation, check):
     full = _settings()
     ablated = _settings([f"ablation={ablation}"])
     assert check(ablated) and not check(full)
-    object_stage = ("no_iou_subset", "no_pruned_search", "no_subset_bound")
+    object_stage = ("no_iou_subset", "no_pruned_search", "no_subset_bound",
+                    "no_visible_rotation")
     stages = ("humans", "joint") if ablation not in object_stage else ("objects",)
     changed = {stage for stage in ("humans", "joint", "objects")
                if asdict(getattr(full, stage)) != asdict(getattr(ablated, stage))}

@@ -93,9 +93,11 @@ extras:
   iou_subset:
     enabled: true
   visible_rotation:
-    # off until measured on the tuning splits (benchmarks/occlusion.py); try it with
-    # method.extras.visible_rotation.enabled=true
-    enabled: false
+    # synth-v3 tune-occluded, 24 scenes, object stage alone (benchmarks/occlusion.py): against
+    # the paper's search per subset, objects' centroid median 0.491 vs 0.896 m (mean 0.986 vs
+    # 1.348), better in 16 / worse in 7 scenes, amodal IoU 0.631 vs 0.664 (no_inpaint 0.434),
+    # no flip, 186 vs 394 s for the split
+    enabled: true
     iterations: 50  # PHOSA's steps per hypothesis
   occluder_order:
     enabled: true
