@@ -62,7 +62,8 @@ _GROUPS = _ablations_by_group()
 PAPER_ABLATIONS = _GROUPS["paper"]
 EXTRA_ABLATIONS = _GROUPS["extra"]
 ABLATIONS = (*_GROUPS["none"], *PAPER_ABLATIONS, *EXTRA_ABLATIONS)
-EXTRAS = ("pruned_search", "subset_bound", "visible_rotation", "depth_search", "pair_depth", "collision_ramp",
+EXTRAS = ("pruned_search", "subset_bound", "visible_rotation", "depth_search", "pair_depth",
+          "collision_ramp",
           "reprojection", "human_scale_prior",
           "depth_prior", "iou_subset", "occluder_order", "contact_evidence")
 # Extras of ours that are switched off until they earn their place on the tuning split (no
