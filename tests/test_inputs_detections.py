@@ -305,6 +305,16 @@ def test_yolo_json_summary_rows(tmp_path, normalise):
     assert (found[1].mask & BENCH).sum() / (found[1].mask | BENCH).sum() > 0.9
 
 
+def test_coco_ids_are_refused_where_a_file_has_no_class_numbers(tmp_path):
+    """yolo-json names its classes and SAM's masks have none: --coco-ids would be ignored."""
+    summary = _write(tmp_path / "r.json", _summary(False))
+    with pytest.raises(ReconError, match="yolo-json, which names its classes.*drop --coco-ids"):
+        read_detections(summary, None, SHAPE, coco_ids="90")
+    sam = _write(tmp_path / "sam.json", _sam_records())
+    with pytest.raises(ReconError, match="sam-json, which has no classes"):
+        read_detections(sam, None, SHAPE, coco_ids="80")
+
+
 def _sam_records(uncompressed=False):
     return [{"segmentation": _rle(m, compressed=not uncompressed), "area": int(m.sum()),
              "bbox": _xywh(m), "predicted_iou": s, "point_coords": [[20.0, 30.0]],

@@ -186,6 +186,12 @@ def read_detections(path: str | Path, fmt: str | None, image_shape: tuple[int, i
     if coco_ids is not None and labels is not None:
         raise ReconError(f"--coco-ids {coco_ids} and --labels {labels} both name the classes; "
                          "give one of them")
+    if coco_ids is not None and fmt not in ("coco", "yolo-txt"):
+        raise ReconError(f"--coco-ids {coco_ids} numbers the classes of coco and yolo-txt "
+                         f"files; {path} is {fmt}, which "
+                         + ("names its classes in the file" if fmt == "yolo-json" else
+                            "has no classes (label its masks with --boxes or --labels)")
+                         + "; drop --coco-ids")
     if fmt == "coco":
         found, info = detections_coco.read_coco(path, image_shape, coco_ids, image_name)
     elif fmt == "yolo-txt":
