@@ -1,7 +1,7 @@
 """What the occlusion-aware object fit (inpainting, re-detection, subset choice, tau) changes.
 
     python benchmarks/occlusion.py [--suite synth-v3|synth-v2]
-                                   [--split tune|test|tune-occluded|test-occluded]
+                                   [--split tune|test|tune-occluded|test-occluded | --root DIR]
                                    [--variants NAME|KEY=VALUE[,KEY=VALUE] ...]
                                    [--limit N] [--whole] [--per-scene]
 
@@ -27,7 +27,9 @@ first variant (scenes resampled), so a change inside it is noise. Below the tabl
 variant the medians, the scenes where it is better / tied / worse than the first variant
 (centroid error, 1 cm ties; rotation, 5 degree ties) and its flips: scenes whose symmetric
 rotation error exceeds 150 degrees where ``no_inpaint`` (when among the variants) is under 30.
-``--per-scene`` also prints every scene's centroid and rotation error per variant.
+``--per-scene`` also prints every scene's centroid and rotation error per variant. ``--root``
+takes a folder of generated scenes instead of a built-in split (a further held-out set:
+``recon-synth --out DIR --seed 31 --count 24 --kind occluded``).
 """
 
 from __future__ import annotations
@@ -216,6 +218,8 @@ def main() -> None:
     p.add_argument("--variants", nargs="+", default=list(VARIANTS), metavar="VARIANT",
                    help=f"named ({', '.join(VARIANTS)}) or config overrides joined by "
                         "commas (e.g. method.extras.occluder_order.margin=0.1)")
+    p.add_argument("--root", default=None,
+                   help="a folder of scenes (recon-synth --kind occluded) instead of --split")
     p.add_argument("--limit", type=int, default=None)
     p.add_argument("--oracle", action="store_true",
                    help="fit each object to its visible and its true amodal mask, at the "
@@ -226,7 +230,9 @@ def main() -> None:
                    help="print each scene's centroid and rotation error per variant")
     args = p.parse_args()
     torch.set_num_threads(1)
-    root = ensure_suite(args.suite, args.split)
+    root = ensure_suite(args.suite, args.split) if args.root is None else args.root
+    if args.root is not None:
+        args.split = f"{args.root} (folder)"
     folders = find_scenes(compose_config([f"data.root={root}"]))[: args.limit]
     if args.oracle:
         print_oracle(f"{args.suite} {args.split}", oracle_rows(folders))
@@ -239,7 +245,8 @@ def main() -> None:
         print(f"{name}: {time.perf_counter() - t0:.0f} s", flush=True)
     rng = np.random.default_rng(0)
     first = args.variants[0]
-    kinds = ("occluded",) if SUITES[args.suite].splits[args.split].kind else ("occluded", "all")
+    split = SUITES[args.suite].splits.get(args.split)
+    kinds = ("occluded",) if split is None or split.kind else ("occluded", "all")
     for kind in kinds:
         scope = "whole method" if args.whole else "object stage alone"
         print(f"\n{args.suite} {args.split}, kind {kind}, {scope}; mean [95 % interval of "
