@@ -181,3 +181,17 @@ def test_objects_by_category(report):
     assert "### `bench` (5 scene(s))" in part
     row = cells(part.split("Scene set B")[1], "paper / full / τ=0")
     assert row[2] == "**0.2** [0.1, 9.5]" and row[3].endswith("(1/3)")
+
+
+def test_per_scene_table_says_where_ours_loses(report):
+    part = section(report, "## Per scene: where ours wins and loses")
+    assert "objects: ours better / tied / worse (1 cm ties) against paper / full / τ=0: " \
+           "1 / 0 / 2; phosa / full / τ=0: 3 / 0 / 0" in part
+    assert "people: ours better / tied / worse (1 cm ties) against paper / full / τ=0: " \
+           "2 / 1 / 0; phosa / full / τ=0: 3 / 0 / 0" in part
+    s0, s2, s4 = (cells(part, s) for s in ("s0", "s2", "s4"))
+    # ours, paper, phosa: people then objects, then whom ours loses to
+    assert s0 == ["s0", "**0.200**", "**0.200**", "0.300", "0.150", "**0.100**", "0.500",
+                  "objects: paper"]
+    assert s2[4:] == ["**0.350**", "9.500", "0.700", "–"]
+    assert s4 == ["s4", "0.200", "–", "–", "0.500", "–", "–", "–"]  # only ours has s4

@@ -23,7 +23,8 @@ def build_parser() -> argparse.ArgumentParser:
         prog="recon-report",
         description="Write a markdown report of a sweep (or one job folder): what was run, "
                     "Table 1 (metrics per method, paired over common scenes, and per scene kind), "
-                    "Table 2 (ours against each baseline), Table 3 (ablations against full, "
+                    "Table 1b (medians, catastrophe rates), objects per category, per scene "
+                    "where ours wins and loses, Table 2 (ours against each baseline), Table 3 (ablations against full, "
                     "paper and extra blocks), with automatic proxy-judge forced choices, a τ "
                     "plot, loss curves, a gallery of the worst scenes, timings (cache hits "
                     "marked) and failed jobs.")

@@ -12,7 +12,7 @@ from urllib.parse import quote
 from eval.aggregate import Job, SweepTable, load_sweep
 from eval.forced_choice import write_responses
 from eval.metrics import METRIC_DESCRIPTIONS
-from eval.report import ablation, photos, plots, robust, tables, versus
+from eval.report import ablation, per_scene, photos, plots, robust, tables, versus
 from eval.report.pictures import render_gallery, worst_scenes
 from eval.report.stats import number
 from eval.rows import merge_duplicates
@@ -255,6 +255,9 @@ def write_report(sweep_path: str | Path, output: str | Path | None = None,
              "## Table 1b: medians, catastrophes and relative depth errors (paired)\n\n"
              + robust.robust_section(rows),
              "## Objects by category\n\n" + robust.category_section(rows),
+             *([] if photo or not per_scene.has_ground_truth(rows) else
+               ["## Per scene: where ours wins and loses\n\n"
+                + per_scene.per_scene_section(rows)]),
              by_kind,
              _versus_section(rows, folder, options, files),
              _ablation_section(rows, folder, options, files),
