@@ -349,8 +349,9 @@ def test_candidates_with_the_same_target_are_searched_once_with_the_same_result(
                              with_depth=False).coverage[0].numpy()
     eta = np.ones_like(mask)
     eta[:, :300] = False
-    settings = dataclasses.replace(  # the full search (ours prunes it)
-        _ours().objects, exemplars=1, pruned=None, search=dataclasses.replace(
+    settings = dataclasses.replace(  # the full search on every candidate (the paper's)
+        _ours().objects, exemplars=1, pruned=None, visible_rotation=None,
+        search=dataclasses.replace(
             _ours().objects.search, hypotheses=16, batch=16, iterations=3, lr=0.01))
     calls = []
     search = objects.pose_search_meshes
@@ -410,3 +411,17 @@ def test_visible_rotation_orients_an_inpainted_target_by_the_plain_fit(monkeypat
     assert len(calls) == 1 and record.meta == {"searches": 1, "refits": 1}
     turn = roma.rotmat_geodesic_distance(fits[1].rotation, fits[0].rotation)
     assert float(turn) < 0.15  # 10 steps at lr 0.01 turn a rotation by about 0.1 rad at most
+
+    # Two exemplars: both refits start from the plain candidate's chosen fit, not each
+    # exemplar's own plain fit (which may be turned half a turn).
+    starts = []
+    refit = objects.refit_from_visible
+    monkeypatch.setattr(objects, "refit_from_visible",
+                        lambda meshes, plain, *a: starts.append(plain) or refit(meshes, plain, *a))
+    two = [ex, load_library().get("bench/backless")]
+    fits = objects.fit_candidates("bench", two, [plain, inpainted], visible, CAM, 1.0,
+                                  dataclasses.replace(settings, exemplars=2),
+                                  StageRecord("objects"), "cpu")
+    (start,) = starts
+    assert len(start) == 2 and start[0] is start[1]
+    assert torch.equal(start[0].rotation, fits[0].rotation)

@@ -161,9 +161,10 @@ def fit_candidates(category: str, exemplars, candidates: list[Candidate],
             else:
                 found = _search(meshes, cand, visible, camera, settings)
                 record.meta["searches"] = record.meta.get("searches", 0) + 1
-                if not cand.subset:
-                    plain = found
             fits = _results(used, cand, found, camera, scale_mean, record)
+            if not cand.subset and plain is None:
+                # the plain candidate's chosen fit orients every exemplar's refits
+                plain = [found[fits.index(choose_fit(fits, settings.subset_rule))]] * len(used)
             searched[key] = fits
         out.append(choose_fit(fits, settings.subset_rule))
     if not out:
