@@ -157,6 +157,9 @@ class DepthPriorExtra:
     enabled: bool = False
     weight: float = MISSING
     people_sigma: float = MISSING
+    # an object's relative depth uncertainty beyond its category's size spread (the silhouette
+    # fit's own error): sigma = sqrt(spread^2 + object_fit_sigma^2)
+    object_fit_sigma: float = 0.0
 
 
 @dataclass

@@ -117,7 +117,8 @@ def joint_settings(cfg) -> JointStageSettings:
     if _on(cfg, "depth_prior"):
         terms.add("depth_prior")
         extra.update(depth_prior=float(ex.depth_prior.weight),
-                     people_depth_sigma=float(ex.depth_prior.people_sigma))
+                     people_depth_sigma=float(ex.depth_prior.people_sigma),
+                     object_fit_sigma=float(ex.depth_prior.object_fit_sigma))
     if _on(cfg, "reprojection"):
         terms.add("reprojection")
         extra["reprojection"] = float(ex.reprojection.joint)

@@ -73,6 +73,7 @@ extras:
     # chosen on synth-v2's tuning split: 0.1 / 0.3 / 0.8 gave people's error 0.376 / 0.371 /
     # 0.433 m, per-vertex 0.438 / 0.432 / 0.495 m (benchmarks/method_suite.py --suite .../tune)
     people_sigma: 0.3
+    object_fit_sigma: 0.0  # added in quadrature to each object's relative size spread
   pruned_search:
     enabled: true
     hypotheses: 2000  # PHOSA's draw, each scored once

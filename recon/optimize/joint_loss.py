@@ -81,6 +81,7 @@ class LossSettings:
     person_scale_weight: float | None = None  # instead of the person row's scale_person
     depth_prior: float = 0.0  # weight (ours' depth_prior)
     people_depth_sigma: float = 0.3
+    object_fit_sigma: float = 0.0  # added in quadrature to an object's relative size spread
     reprojection: float = 0.0  # weight (ours' reprojection)
     ground: float = 0.0  # weight (ours' ground_plane)
     contact: float = 0.0  # weight (ours' contact_evidence)
@@ -165,7 +166,8 @@ class JointEvidence:
         self.ground = None  # ours' ground_plane: recon.extras.ground_support.GroundRecord
         self.contacts = []  # ours' contact_evidence: recon.extras.contact_evidence.Contact
         self.sigma = torch.tensor([settings.people_depth_sigma] * len(people)
-                                  + [o.scale_std / o.scale_mean for o in objects],
+                                  + [math.hypot(o.scale_std / o.scale_mean,
+                                               settings.object_fit_sigma) for o in objects],
                                   device=device)
 
     def _crop(self, o: ObjectFit, device) -> tuple[Camera, Tensor, Tensor | None]:
