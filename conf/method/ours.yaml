@@ -95,9 +95,9 @@ extras:
     enabled: true
   visible_rotation:
     # synth-v3 tune-occluded, 24 scenes, object stage alone (benchmarks/occlusion.py): against
-    # the paper's search per subset, objects' centroid median 0.491 vs 0.896 m (mean 0.986 vs
-    # 1.348), better in 16 / worse in 7 scenes, amodal IoU 0.631 vs 0.664 (no_inpaint 0.434),
-    # no flip, 186 vs 394 s for the split
+    # the paper's search per subset, objects' centroid median 0.487 vs 0.896 m (mean 0.956 vs
+    # 1.348), better in 17 / worse in 6 scenes, PCDR_HO 93.1 vs 73.6 %, no flip, 165 vs 218 s
+    # for the split; held out it does not beat the per-subset search per scene (docs/results.md)
     enabled: true
     iterations: 50  # PHOSA's steps per hypothesis
   occluder_order:
