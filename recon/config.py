@@ -65,10 +65,10 @@ ABLATIONS = (*_GROUPS["none"], *PAPER_ABLATIONS, *EXTRA_ABLATIONS)
 EXTRAS = ("pruned_search", "subset_bound", "visible_rotation", "depth_search", "pair_depth",
           "collision_ramp",
           "reprojection", "human_scale_prior",
-          "depth_prior", "iou_subset", "occluder_order", "contact_evidence")
+          "iou_subset", "occluder_order", "contact_evidence")
 # Extras of ours that are switched off until they earn their place on the tuning split (no
 # ablation: `method.extras.<name>.enabled=true` tries one).
-OPTIONAL_EXTRAS = ("ground_plane",)
+OPTIONAL_EXTRAS = ("ground_plane", "depth_prior")
 DETECTORS = ("colour_key", "coco")
 BODY_MODELS = ("anny", "smplx")
 INPAINTERS = ("telea", "ns", "biharmonic", "exemplar")

@@ -95,7 +95,9 @@ def test_ours_is_the_paper_with_every_extra_switched_on():
     assert o.humans.loss.depth_weights == (300.0, 300.0)
     assert o.joint.loss.reprojection == o.humans.loss.reprojection == 50.0
     assert o.humans.loss.person_scale_weight == 10.0 and "scale_person" in o.humans.loss.terms
-    assert o.joint.loss.depth_prior == 5.0 and o.joint.loss.people_depth_sigma == 0.3
+    assert o.joint.loss.depth_prior == 0.0  # off until it earns its place (ours.yaml)
+    on = _settings(["method.extras.depth_prior.enabled=true"])
+    assert on.joint.loss.depth_prior == 5.0 and on.joint.loss.people_depth_sigma == 0.3
     assert o.joint.occluder_order and (o.joint.occluder_margin, o.joint.occluder_quantile) == \
         (0.1, 0.9)
     assert o.objects.subset_rule == "iou"
@@ -133,7 +135,6 @@ def test_the_paper_is_phosa_plus_its_additions():
     ("no_reprojection", lambda s: s.joint.loss.reprojection == 0.0
      and s.humans.loss.reprojection == 0.0),
     ("no_human_scale_prior", lambda s: "scale_person" not in s.humans.loss.terms),
-    ("no_depth_prior", lambda s: s.joint.loss.depth_prior == 0.0),
     ("no_occluder_order", lambda s: not s.joint.occluder_order),
     ("no_iou_subset", lambda s: s.objects.subset_rule == "loss"),
     ("no_pruned_search", lambda s: s.objects.pruned is None),

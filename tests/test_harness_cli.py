@@ -49,7 +49,7 @@ def test_ablation_grid_gives_isolated_jobs_that_each_record_their_failure(tmp_pa
     names = {p.name for p in jobs}
     assert len(names) == 3 * len(ABLATIONS)  # every ablation (paper's and extras') x 3 thresholds
     assert "ablation=no_occ_sil,occlusion.iou_threshold=0.3,tracker=none" in names
-    assert "ablation=no_depth_prior,occlusion.iou_threshold=0.1,tracker=none" in names
+    assert "ablation=no_depth_search,occlusion.iou_threshold=0.1,tracker=none" in names
     assert "ablation=no_occluder_order,occlusion.iou_threshold=0.0,tracker=none" in names
     for job in jobs:
         status = json.loads((job / "status.json").read_text())

@@ -13,7 +13,7 @@
 # - reprojection (recon.losses.reprojection): each person's centroid keeps its image position
 #   (both stages);
 # - human_scale_prior: a scale prior on people in the human stage;
-# - depth_prior (recon.losses.depth_prior): in the joint stage, sum_i ((log z_i - log z_i0) /
+# - depth_prior (off; recon.losses.depth_prior): in the joint stage, sum_i ((log z_i - log z_i0) /
 #   sigma_i)^2: people sigma = people_sigma, objects their category's relative size spread;
 # - pruned_search (recon.optimize.pruned_search): the object pose search scores each of
 #   PHOSA's `hypotheses` starting rotations with one forward render and refines only the
@@ -68,7 +68,13 @@ extras:
     enabled: true
     weight: 10.0
   depth_prior:
-    enabled: true
+    # off: synth-v3 tune, 12 scenes (recon-run -m method=ours data.split=tune
+    # ablation=full,no_depth_prior, then people_sigma / object_fit_sigma overrides): with it
+    # people 0.318 / 0.315 m (mean / median), objects 0.625 / 0.420 m, people catastrophes
+    # 5/32; without it 0.296 / 0.294, 0.504 / 0.373 (8 of 9 object scenes better), 3/32;
+    # with the uncertainties of the evidence (people_sigma 0.06, object_fit_sigma 0.1)
+    # 0.334 / 0.310, 0.575 / 0.221, 7/32. Try it with method.extras.depth_prior.enabled=true
+    enabled: false
     weight: 5.0  # measured on a generated suite (recon-synth --seed 5 --count 8)
     # chosen on synth-v2's tuning split: 0.1 / 0.3 / 0.8 gave people's error 0.376 / 0.371 /
     # 0.433 m, per-vertex 0.438 / 0.432 / 0.495 m (benchmarks/method_suite.py --suite .../tune)
