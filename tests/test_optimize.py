@@ -246,6 +246,9 @@ def test_the_depth_prior_moves_the_instance_whose_depth_is_least_certain(certain
     # off here, so that the depth prior alone decides
     settings = _joint(iterations=1, depth_prior=5.0, person_scale_weight=0.0,
                       people_depth_sigma=0.01 if certain == "person" else 0.5)
+    # the extra is off in ours by default: switch its term on
+    settings = dataclasses.replace(settings, loss=dataclasses.replace(
+        settings.loss, terms=settings.loss.terms | {"depth_prior"}))
     record = optimise_joint([person], [board], grids_for_people([person], None),
                             grids_for_objects([board], None), CAM, settings)
     moved = record.meta["depth_search"]
