@@ -103,7 +103,7 @@ extras:
     # synth-v3 tune-occluded, 24 scenes, object stage alone (benchmarks/occlusion.py): against
     # the paper's search per subset, objects' centroid median 0.487 vs 0.896 m (mean 0.956 vs
     # 1.348), better in 17 / worse in 6 scenes, PCDR_HO 93.1 vs 73.6 %, no flip, 165 vs 218 s
-    # for the split; held out it does not beat the per-subset search per scene (docs/results.md)
+    # for the split; held out the verdict is mixed, against no_inpaint too (docs/results.md)
     enabled: true
     iterations: 50  # PHOSA's steps per hypothesis
   occluder_order:
