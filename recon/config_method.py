@@ -182,6 +182,15 @@ class PrunedSearchExtra:
 
 
 @dataclass
+class JointHumansExtra:
+    """The paper's human stage is skipped: people keep the regressor's pose and placement
+    until the joint stage, whose person-person terms (collision, depth, interaction) then act
+    on them with everything else."""
+
+    enabled: bool = False
+
+
+@dataclass
 class VisibleRotationExtra:
     """Object stage: every inpainted occluder-subset target refines the plain candidate's fit
     (its rotation; ``iterations`` steps) instead of a pose search of its own
@@ -255,6 +264,7 @@ class Extras:
     pruned_search: PrunedSearchExtra = field(default_factory=PrunedSearchExtra)
     subset_bound: SubsetBoundExtra = field(default_factory=SubsetBoundExtra)
     visible_rotation: VisibleRotationExtra = field(default_factory=VisibleRotationExtra)
+    joint_humans: JointHumansExtra = field(default_factory=JointHumansExtra)
     occluder_order: OccluderOrderExtra = field(default_factory=OccluderOrderExtra)
     ground_plane: GroundPlaneExtra = field(default_factory=GroundPlaneExtra)
     contact_evidence: ContactEvidenceExtra = field(default_factory=ContactEvidenceExtra)

@@ -32,11 +32,13 @@ def stage_settings(cfg) -> StageSettings:
     """The stages' settings for the composed ``cfg`` (method, occlusion, render, optim)."""
     m = cfg.method
     objects = object_settings(cfg)
-    humans = human_settings(cfg) if m.humans.enabled else None
+    # ours' joint_humans: the joint stage alone places people (the human stage is skipped)
+    humans_on = bool(m.humans.enabled) and not _on(cfg, "joint_humans")
+    humans = human_settings(cfg) if humans_on else None
     joint = joint_settings(cfg) if m.joint.enabled else None
     occlusion = {k: cfg.occlusion[k] for k in
                  ("iou_threshold", "max_occluders", "inpainter", "dilate", "radius")}
-    return StageSettings(bool(m.humans.enabled), humans, objects,
+    return StageSettings(humans_on, humans, objects,
                          bool(m.objects.occluder_subsets), bool(m.joint.enabled), joint,
                          occlusion, str(cfg.data.detector))
 

@@ -160,6 +160,14 @@ def test_each_extra_ablation_turns_off_only_its_extra(ablation, check):
     assert cfg.method.extras[ablation.removeprefix("no_")].enabled is False
 
 
+def test_joint_humans_skips_the_human_stage_of_ours_only_when_switched_on():
+    assert "joint_humans" in OPTIONAL_EXTRAS and "joint_humans" not in EXTRAS
+    off, on = _settings(), _settings(["method.extras.joint_humans.enabled=true"])
+    assert off.humans_enabled and off.humans is not None
+    assert not on.humans_enabled and on.humans is None
+    assert on.joint == off.joint and on.objects == off.objects
+
+
 def test_the_ground_plane_is_off_in_ours_until_switched_on():
     assert "ground_plane" in OPTIONAL_EXTRAS and "ground_plane" not in EXTRAS
     assert not compose_config().method.extras.ground_plane.enabled

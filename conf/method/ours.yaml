@@ -33,6 +33,8 @@
 #   to standing people's soles and resting objects' wheels / legs; whoever the evidence puts
 #   on it (pose, soles seen, no object under them, the residual inside `gate` sigmas) slides
 #   along its viewing rays onto it, weighted by its depth uncertainty; a term keeps it there;
+# - joint_humans (off; recon.stage_settings): the paper's human stage is skipped, people
+#   placed by the joint stage alone;
 # - contact_evidence (recon.extras.contact_evidence): person-object part contacts decided once
 #   from 2D part boxes, masks and the occluder subsets; a pseudo-Huber part-to-part loss on
 #   them replaces PHOSA's centroid terms (inter, inter_part).
@@ -120,6 +122,13 @@ extras:
     gate: 3.0
     objects: true
     weight: 1.0
+  joint_humans:
+    # off until measured held out; synth-v3 tune, 12 scenes (recon-run -m method=ours
+    # data.split=tune method.extras.joint_humans.enabled=false,true): people 0.296 / 0.294 m
+    # (mean / median) with the paper's human stage, 0.276 / 0.261 without it (better in 2
+    # scenes, worse in 1), people catastrophes 3/32 vs 2/32, PCDR 78.4 vs 80.9 %, E_H-col 0
+    # both, objects unchanged; try it with method.extras.joint_humans.enabled=true
+    enabled: false
   contact_evidence:
     enabled: true
     weight: 100.0
