@@ -127,7 +127,10 @@ extras:
     # data.split=tune method.extras.joint_humans.enabled=false,true): people 0.296 / 0.294 m
     # (mean / median) with the paper's human stage, 0.276 / 0.261 without it (better in 2
     # scenes, worse in 1), people catastrophes 3/32 vs 2/32, PCDR 78.4 vs 80.9 %, E_H-col 0
-    # both, objects unchanged; try it with method.extras.joint_humans.enabled=true
+    # both, objects unchanged. Held out (synth-v3 test, 24 scenes, against ours as in
+    # reports/synth-v3-test24) it did not carry over: people 0.323 / 0.310 vs 0.327 / 0.321
+    # (better in 6 scenes, worse in 5), objects 0.754 / 0.338 vs 0.724 / 0.303, PCDR 64.0 vs
+    # 67.5 %. Try it with method.extras.joint_humans.enabled=true
     enabled: false
   contact_evidence:
     enabled: true
