@@ -37,6 +37,7 @@ from __future__ import annotations
 import argparse
 import time
 from collections import defaultdict
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -230,6 +231,9 @@ def main() -> None:
                    help="print each scene's centroid and rotation error per variant")
     args = p.parse_args()
     torch.set_num_threads(1)
+    if args.root is not None and not Path(args.root).is_dir():
+        raise SystemExit(f"--root {args.root}: not a folder; expected a folder of scene folders "
+                         "(recon-synth --out DIR --kind occluded)")
     root = ensure_suite(args.suite, args.split) if args.root is None else args.root
     if args.root is not None:
         args.split = f"{args.root} (folder)"
