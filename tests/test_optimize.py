@@ -232,27 +232,29 @@ def test_subset_rules_compare_what_they_say():
                                                                     "iou")
 
 
-@pytest.mark.parametrize("certain", ["person", "board"])
+@pytest.mark.parametrize("certain", ["person", "board", "person, board's fit uncertain"])
 def test_the_depth_prior_moves_the_instance_whose_depth_is_least_certain(certain):
     """The board placed behind the person against the masks: the depth search fixes the order
-    by sliding whichever of the two has the looser depth uncertainty."""
+    by sliding whichever of the two has the looser depth uncertainty. A board of a tight size
+    spread whose fit is uncertain (object_fit_sigma, added in quadrature) is the loose one."""
     from recon.bodies import load_body_model
     from recon.optimize.joint import optimise_joint
     from recon.pipeline_parts import grids_for_objects, grids_for_people
 
     person, board = _surfboard_in_front(load_body_model("anny"))
-    board.scale_std = 0.5 if certain == "person" else 0.01
+    board.scale_std = (0.5 if certain == "person" else 0.01) * board.scale_mean
     # PHOSA's person scale prior (weight 1e3 in the surfboard row) also holds people's depth:
     # off here, so that the depth prior alone decides
     settings = _joint(iterations=1, depth_prior=5.0, person_scale_weight=0.0,
-                      people_depth_sigma=0.01 if certain == "person" else 0.5)
+                      people_depth_sigma=0.5 if certain == "board" else 0.01,
+                      object_fit_sigma=0.5 if certain.endswith("uncertain") else 0.0)
     # the extra is off in ours by default: switch its term on
     settings = dataclasses.replace(settings, loss=dataclasses.replace(
         settings.loss, terms=settings.loss.terms | {"depth_prior"}))
     record = optimise_joint([person], [board], grids_for_people([person], None),
                             grids_for_objects([board], None), CAM, settings)
     moved = record.meta["depth_search"]
-    if certain == "person":
+    if certain.startswith("person"):
         assert moved["h0"] == 1.0 and moved["o0"] < 0.85, moved
     else:
         assert moved["o0"] == 1.0 and moved["h0"] > 1.15, moved
