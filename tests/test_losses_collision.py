@@ -10,6 +10,7 @@ from recon.losses import (
     PlacedGrid,
     boxes_overlap,
     kind_pair_mask,
+    overlapping_boxes,
     pair_collision,
     penetration,
     scene_collision,
@@ -153,3 +154,20 @@ def test_single_mesh_and_bad_input():
         scene_collision([a, a], [va, va], pair_mask=torch.ones(3, 3, dtype=torch.bool))
     with pytest.raises(ReconError, match="translation"):
         scene_collision([PlacedGrid(GRID, a.rotation, torch.zeros(2, dtype=D), a.scale)], [va])
+
+
+def test_overlapping_boxes_matrix_equals_the_pairwise_test():
+    """Random point clouds, some touching, some apart, one sharing only a face: the matrix built
+    from each set's bounds taken once equals boxes_overlap pair by pair."""
+    g = torch.Generator().manual_seed(3)
+    clouds = [torch.rand(20, 3, generator=g) + torch.tensor([k * 0.6, 0.0, 0.0])
+              for k in range(5)]
+    clouds.append(torch.tensor([[1.0, 0.0, 0.0], [1.2, 1.0, 1.0]]) + clouds[1].amax(0)
+                  - torch.tensor([1.0, 0.0, 0.0]))
+    others = clouds[::2]
+    got = overlapping_boxes(clouds, others)
+    want = [[boxes_overlap(a, b) for b in others] for a in clouds]
+    assert got == want and any(any(r) for r in want) and not all(all(r) for r in want)
+    assert overlapping_boxes(clouds, clouds) == [[boxes_overlap(a, b) for b in clouds]
+                                                  for a in clouds]
+    assert overlapping_boxes([], clouds) == [] and overlapping_boxes(clouds, []) == [[]] * 6

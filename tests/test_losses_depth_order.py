@@ -8,6 +8,7 @@ import torch
 
 from recon.errors import ReconError
 from recon.losses import pairwise_ordinal_depth
+from recon.losses.depth_order import pairwise_ordinal_depth_dense
 
 D = torch.float64
 FAR = 100.0
@@ -103,3 +104,38 @@ def test_bad_input_names_the_argument():
         pairwise_ordinal_depth(depth, cover[:1], _masks(0))
     with pytest.raises(ReconError, match="max_gap"):
         pairwise_ordinal_depth(depth, cover, _masks(0), max_gap=0.0)
+
+
+@pytest.mark.parametrize("reduction", ["phosa", "pair", "image"])
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_sparse_form_equals_the_every_pair_form_in_value_and_gradient(reduction, seed):
+    """Five instances, random depth / coverage / ownership, a pair mask and weights with zeros:
+    the gathered form and the (N, N, H, W) reference give the same loss and depth gradient."""
+    g = torch.Generator().manual_seed(seed)
+    n = 5
+    depth = 1 + 4 * torch.rand(n, 12, 14, generator=g, dtype=D)
+    cover = torch.rand(n, 12, 14, generator=g) > 0.4
+    cover[4] = False  # an instance that renders nowhere
+    owner = torch.randint(-1, n, (12, 14), generator=g)
+    masks = owner[None] == torch.arange(n)[:, None, None]
+    pair_mask = torch.rand(n, n, generator=g) > 0.3 if seed else None
+    weight = torch.rand(n, n, generator=g, dtype=D) * (torch.rand(n, n, generator=g) > 0.2)
+    for pw in (None, weight):
+        a = depth.clone().requires_grad_(True)
+        b = depth.clone().requires_grad_(True)
+        fast = pairwise_ordinal_depth(a, cover, masks, pair_mask, pw, 1.5, 2.0, reduction)
+        ref = pairwise_ordinal_depth_dense(b, cover, masks, pair_mask, pw, 1.5, 2.0, reduction)
+        assert fast.item() > 0
+        assert fast.item() == pytest.approx(ref.item(), rel=1e-12)
+        fast.backward()
+        ref.backward()
+        assert torch.allclose(a.grad, b.grad, rtol=1e-12, atol=1e-15)
+
+
+def test_sparse_form_is_zero_with_a_graph_when_no_silhouettes_overlap():
+    depth = torch.rand(3, 6, 6, dtype=D, requires_grad=True)
+    cover = torch.zeros(3, 6, 6, dtype=torch.bool)
+    cover[0, :2], cover[1, 2:4], cover[2, 4:] = True, True, True
+    masks = cover.clone()
+    loss = pairwise_ordinal_depth(depth, cover, masks)
+    assert loss.item() == 0.0 and loss.grad_fn is not None

@@ -65,6 +65,20 @@ def boxes_overlap(a: Tensor, b: Tensor) -> bool:
         return bool(((a.amin(0) <= b.amax(0)) & (b.amin(0) <= a.amax(0))).all())
 
 
+def overlapping_boxes(a: Sequence[Tensor], b: Sequence[Tensor]) -> list[list[bool]]:
+    """``boxes_overlap(a[i], b[j])`` for every i, j, from each set's bounds taken once. No
+    gradient."""
+    if not a or not b:
+        return [[] for _ in a]
+    with torch.no_grad():
+        lo_a = torch.stack([v.amin(0) for v in a])
+        hi_a = torch.stack([v.amax(0) for v in a])
+        lo_b = torch.stack([v.amin(0) for v in b]) if b is not a else lo_a
+        hi_b = torch.stack([v.amax(0) for v in b]) if b is not a else hi_a
+        hit = ((lo_a[:, None] <= hi_b[None]) & (lo_b[None] <= hi_a[:, None])).all(-1)
+        return hit.tolist()
+
+
 def pair_collision(placed_i: PlacedGrid, vertices_j: Tensor, translation_j: Tensor,
                    rho: float | None = None, delta: float = 1e-6) -> Tensor:
     """L_ij = P_ij / exp(sqrt(||T_i - T_j||^2 + delta)); vertices_j: (V, 3) world; ()."""
@@ -83,11 +97,13 @@ def scene_collision(placed: Sequence[PlacedGrid], vertices: Sequence[Tensor],
     """
     n = _check(placed, vertices, pair_mask)
     pairs = [[None] * n for _ in range(n)]
+    touching = overlapping_boxes(vertices, vertices)
+    allowed = pair_mask.tolist() if pair_mask is not None else None
     for i in range(n):
         for j in range(n):
-            if i == j or (pair_mask is not None and not bool(pair_mask[i, j])):
+            if i == j or (allowed is not None and not allowed[i][j]):
                 continue
-            if boxes_overlap(vertices[i], vertices[j]):
+            if touching[i][j]:
                 pairs[i][j] = pair_collision(placed[i], vertices[j], placed[j].translation,
                                              rho, delta)
     zero = empty_zero(*vertices, *(p.translation for p in placed), *(p.scale for p in placed))

@@ -100,6 +100,10 @@ def person_partners(people: Sequence[Tensor], z_threshold: float, K: Tensor
                     ) -> list[tuple[int, int]]:
     """Person-person pairs (a < b) whose image boxes overlap (IoU > 0) and whose z gap is
     below ``z_threshold``; people: (V_k, 3) camera-frame vertices."""
-    boxes = [image_box(v, K) for v in people]
+    with torch.no_grad():
+        boxes = [image_box(v, K).tolist() for v in people]
+        z = [(float(lo), float(hi)) for lo, hi in
+             (torch.aminmax(v[:, 2]) for v in people)]
     return [(a, b) for a in range(len(people)) for b in range(a + 1, len(people))
-            if box_iou(boxes[a], boxes[b]) > 0 and z_gap(people[a], people[b]) < z_threshold]
+            if box_iou(boxes[a], boxes[b]) > 0
+            and max(z[a][0] - z[b][1], z[b][0] - z[a][1], 0.0) < z_threshold]

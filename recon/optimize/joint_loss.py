@@ -41,11 +41,11 @@ from recon.extras.ground_plane import plane_contact_loss
 from recon.losses import (
     PHOSA_IMAGE_SIZE,
     PlacedGrid,
-    boxes_overlap,
     centroid_mse,
     coarse_partners,
     depth_prior,
     kind_pair_mask,
+    overlapping_boxes,
     pair_collision,
     pairwise_ordinal_depth,
     part_pair_interacts,
@@ -304,9 +304,10 @@ def _collision(ev: JointEvidence, people: list[Pose], objects: list[Pose],
     if "ho_collision" in on and people and objects:
         total = zero
         n = len(people)
+        touching = overlapping_boxes(proxy, objs)
         for h in range(n):
             for o in range(len(objects)):
-                if not boxes_overlap(proxy[h], objs[o]):
+                if not touching[h][o]:
                     continue
                 pair = (pair_collision(grids[h], objs[o], grids[n + o].translation)
                         + pair_collision(grids[n + o], proxy[h], grids[h].translation))
