@@ -226,7 +226,7 @@ def joint_loss(ev: JointEvidence, people: list[Pose], objects: list[Pose]
     if "depth" in on and len(ev.kinds) > 1 and bool((ev.pair_weight > 0).any()):
         faces = [p.faces for p in ev.people] + [o.faces for o in ev.objects]
         out = render_meshes(full + objs, faces, ev.cam, settings=RenderSettings(),
-                            with_depth=True)
+                            with_depth=True, with_silhouette=False)  # depth and coverage only
         terms["depth"] = pairwise_ordinal_depth(out.depth, out.coverage, ev.masks, None,
                                                 ev.pair_weight, st.max_gap, ev.area,
                                                 reduction=st.depth_reduction)
