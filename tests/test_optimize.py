@@ -430,3 +430,43 @@ def test_visible_rotation_orients_an_inpainted_target_by_the_plain_fit(monkeypat
     (start,) = starts
     assert len(start) == 2 and start[0] is start[1]
     assert torch.equal(start[0].rotation, fits[0].rotation)
+
+
+def test_human_stage_stops_exactly_when_nothing_can_move(monkeypatch):
+    """Two people 1.5 m apart, each seen where it renders: no term pulls, so the first step
+    moves nothing and the stage stops there. The full 60 steps (the stop switched off) give
+    the same people and a history that repeats its first value."""
+    import recon.optimize.humans as humans_stage
+    from recon.bodies import load_body_model
+    from recon.pipeline_parts import grids_for_people
+
+    model = load_body_model("anny")
+
+    def run(stop: bool):
+        people = _people(model, gap=1.5)
+        with torch.no_grad():
+            verts = [p.world("full") for p in people]
+            vis = scene_visibility(render_meshes(verts, [model.faces] * 2, CAM)).instance
+        for k, p in enumerate(people):
+            p.mask = vis.numpy() == k
+        if not stop:
+            monkeypatch.setattr(humans_stage, "at_rest", lambda *a: False)
+        record = optimise_humans(people, grids_for_people(people, None), CAM,
+                                 dataclasses.replace(_ours().humans, iterations=60, lr=0.02))
+        monkeypatch.undo()
+        return people, record
+
+    stopped, short = run(True)
+    full, long = run(False)
+    assert short.meta["at_rest"] == 0 and len(short.history["total"]) == 1
+    assert "at_rest" not in long.meta and len(long.history["total"]) == 60
+    assert set(long.history["total"]) == {short.history["total"][0]}
+    for a, b in zip(stopped, full, strict=True):
+        assert torch.equal(a.world("full"), b.world("full"))
+    # and a pair that does collide is not stopped
+    people = _people(model, gap=0.25)
+    for p in people:
+        p.mask = np.zeros((CAM.height, CAM.width), bool)
+    record = optimise_humans(people, grids_for_people(people, None), CAM,
+                             dataclasses.replace(_ours().humans, iterations=5, lr=0.02))
+    assert "at_rest" not in record.meta and len(record.history["total"]) == 5

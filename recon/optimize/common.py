@@ -124,6 +124,20 @@ def record_iteration(stage: str, iteration: int, iterations: int, log_every: int
         callback(stage, iteration, values, logged)
 
 
+def at_rest(params: list[Tensor], optimiser: torch.optim.Optimizer) -> bool:
+    """After an Adam step: whether every parameter's gradient is exactly zero and Adam holds no
+    momentum. The step then moved nothing, so every later step sees the same parameters, the
+    same loss and the same zero gradient: the stage's result is final (an exact stop, not a
+    tolerance). A loss whose weights change with the iteration must check its own terms too."""
+    for p in params:
+        if p.grad is not None and bool(p.grad.any()):
+            return False
+        state = optimiser.state.get(p, {})
+        if "exp_avg" in state and bool(state["exp_avg"].any()):
+            return False
+    return True
+
+
 class Timer:
     def __enter__(self) -> Timer:
         self.start = time.perf_counter()

@@ -7,7 +7,10 @@ loss of the people alone (``recon.optimize.joint_loss``):
     L_HHI = h_collision + depth + h_interaction  (+ reprojection + scale_person: ours' extras)
 
 with the person row of PHOSA's class table for the weights (``default``: the stage sees no
-objects) and PHOSA's ordinal depth form.
+objects) and PHOSA's ordinal depth form. The stage ends early, exactly, when a step leaves
+every gradient and Adam's momentum at zero (``recon.optimize.common.at_rest``: e.g. people
+apart, in the right order and where the regressor put them); the record's ``at_rest`` says at
+which iteration.
 """
 
 from __future__ import annotations
@@ -16,7 +19,13 @@ from dataclasses import dataclass
 
 import torch
 
-from recon.optimize.common import IterationCallback, StageRecord, Timer, record_iteration
+from recon.optimize.common import (
+    IterationCallback,
+    StageRecord,
+    Timer,
+    at_rest,
+    record_iteration,
+)
 from recon.optimize.joint import weighted_sum
 from recon.optimize.joint_loss import JointEvidence, LossSettings, joint_loss, person_pose
 from recon.optimize.state import Person
@@ -60,10 +69,14 @@ def optimise_humans(people: list[Person], grids, camera: Camera, settings: Human
             total = weighted_sum(terms, stage="humans")
             total.backward()
             optimiser.step()
-            record_iteration("humans", it, settings.iterations, settings.log_every, terms,
-                             total, params, record, callback,
+            rest = at_rest(params, optimiser)
+            record_iteration("humans", it, it + 1 if rest else settings.iterations,
+                             settings.log_every, terms, total, params, record, callback,
                              lambda: {p.id: p.world("full").detach().cpu().numpy()
                                       for p in people})
+            if rest:  # nothing moves any more: the remaining steps would repeat this one
+                record.meta["at_rest"] = it
+                break
     for p in params:
         p.requires_grad_(False)
     record.seconds = timer.seconds

@@ -12,6 +12,9 @@ image (``recon.extras.contact_evidence``), the ground plane's placement
 (``recon.extras.ground_support``) and the depth search (``recon.optimize.depth_search``);
 during them the collision ramp (``recon.optimize.collision_ramp``); the depth prior, the
 reprojection anchor, the ground term and the part-to-part contacts are terms of the loss.
+
+The steps end early, exactly, when one leaves every gradient and Adam's momentum at zero
+(``recon.optimize.common.at_rest``; the record's ``at_rest`` names the iteration).
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ from recon.optimize.common import (
     IterationCallback,
     StageRecord,
     Timer,
+    at_rest,
     loss_camera,
     record_iteration,
     weighted_total,
@@ -127,8 +131,17 @@ def optimise_joint(people: list[Person], objects: list[ObjectFit], person_grids,
                                                          settings.iterations))
             total.backward()
             optimiser.step()
-            record_iteration("joint", it, settings.iterations, settings.log_every, terms, total,
-                             params.tensors, record, callback, lambda: params.meshes(ev))
+            # the collision ramp reweights with the iteration: at rest only if no collision
+            # term can pull (a zero penetration sum has a zero gradient) or nothing ramps
+            rest = at_rest(params.tensors, optimiser) and (
+                settings.collision_ramp == 1.0
+                or all(float(terms[k]) == 0.0 for k in COLLISION_TERMS if k in terms))
+            record_iteration("joint", it, it + 1 if rest else settings.iterations,
+                             settings.log_every, terms, total, params.tensors, record,
+                             callback, lambda: params.meshes(ev))
+            if rest:  # nothing moves any more: the remaining steps would repeat this one
+                record.meta["at_rest"] = it
+                break
     params.write_back()
     record.seconds = timer.seconds
     return record
