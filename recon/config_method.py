@@ -251,6 +251,15 @@ class ContactEvidenceExtra:
 
 
 @dataclass
+class ProxyDepthExtra:
+    """Human and joint stages: the depth-order term renders people's collision proxies
+    (1,226 faces for anny) instead of their full meshes (27,420), a faster render of the same
+    bodies at the loss's low resolution; the metrics still score the full meshes."""
+
+    enabled: bool = False
+
+
+@dataclass
 class Extras:
     """What ours adds to the paper; each is switched here and ablated by its own file."""
 
@@ -268,6 +277,7 @@ class Extras:
     occluder_order: OccluderOrderExtra = field(default_factory=OccluderOrderExtra)
     ground_plane: GroundPlaneExtra = field(default_factory=GroundPlaneExtra)
     contact_evidence: ContactEvidenceExtra = field(default_factory=ContactEvidenceExtra)
+    proxy_depth: ProxyDepthExtra = field(default_factory=ProxyDepthExtra)
 
 
 @dataclass

@@ -97,6 +97,8 @@ def human_settings(cfg) -> HumanStageSettings:
     if _on(cfg, "reprojection"):
         terms.add("reprojection")
         extra["reprojection"] = float(ex.reprojection.humans)
+    if _on(cfg, "proxy_depth"):
+        extra["depth_proxy"] = True
     if _on(cfg, "human_scale_prior"):
         terms.add("scale_person")
         extra["person_scale_weight"] = float(ex.human_scale_prior.weight)
@@ -124,6 +126,8 @@ def joint_settings(cfg) -> JointStageSettings:
     if _on(cfg, "reprojection"):
         terms.add("reprojection")
         extra["reprojection"] = float(ex.reprojection.joint)
+    if _on(cfg, "proxy_depth"):
+        extra["depth_proxy"] = True
     if _on(cfg, "ground_plane"):
         terms.add("ground")
         extra["ground"] = float(ex.ground_plane.weight)

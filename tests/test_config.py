@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 
 import pytest
@@ -166,6 +167,16 @@ def test_joint_humans_skips_the_human_stage_of_ours_only_when_switched_on():
     assert off.humans_enabled and off.humans is not None
     assert not on.humans_enabled and on.humans is None
     assert on.joint == off.joint and on.objects == off.objects
+
+
+def test_proxy_depth_switches_the_depth_render_of_both_stages_only():
+    assert "proxy_depth" in OPTIONAL_EXTRAS and "proxy_depth" not in EXTRAS
+    off, on = _settings(), _settings(["method.extras.proxy_depth.enabled=true"])
+    assert not off.humans.loss.depth_proxy and not off.joint.loss.depth_proxy
+    assert on.humans.loss.depth_proxy and on.joint.loss.depth_proxy
+    assert dataclasses.replace(on.joint.loss, depth_proxy=False) == off.joint.loss
+    assert dataclasses.replace(on.humans.loss, depth_proxy=False) == off.humans.loss
+    assert on.objects == off.objects
 
 
 def test_the_ground_plane_is_off_in_ours_until_switched_on():

@@ -35,6 +35,8 @@
 #   along its viewing rays onto it, weighted by its depth uncertainty; a term keeps it there;
 # - joint_humans (off; recon.stage_settings): the paper's human stage is skipped, people
 #   placed by the joint stage alone;
+# - proxy_depth (off; recon.optimize.joint_loss): the depth-order term renders people's
+#   collision proxies instead of their full meshes (a faster render, the same bodies);
 # - contact_evidence (recon.extras.contact_evidence): person-object part contacts decided once
 #   from 2D part boxes, masks and the occluder subsets; a pseudo-Huber part-to-part loss on
 #   them replaces PHOSA's centroid terms (inter, inter_part).
@@ -131,6 +133,9 @@ extras:
     # reports/synth-v3-test24) it did not carry over: people 0.323 / 0.310 vs 0.327 / 0.321
     # (better in 6 scenes, worse in 5), objects 0.754 / 0.338 vs 0.724 / 0.303, PCDR 64.0 vs
     # 67.5 %. Try it with method.extras.joint_humans.enabled=true
+    enabled: false
+  proxy_depth:
+    # off until measured on the tuning split: the depth term renders people's proxies
     enabled: false
   contact_evidence:
     enabled: true

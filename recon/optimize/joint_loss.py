@@ -76,6 +76,7 @@ class LossSettings:
     crop_expansion: float
     use_eta: bool
     depth_reduction: str = "phosa"  # phosa | pair | image (pairwise_ordinal_depth)
+    depth_proxy: bool = False  # ours' proxy_depth: people's proxies in the depth render
     # ours' pair_depth: (person-person, the rest) depth weights instead of the class rows
     depth_weights: tuple[float, float] | None = None
     person_scale_weight: float | None = None  # instead of the person row's scale_person
@@ -182,8 +183,10 @@ class JointEvidence:
         return crop, torch.as_tensor(m, dtype=torch.float32, device=device), keep
 
 
-def _worlds(ev: JointEvidence, people: list[Pose], objects: list[Pose]):
-    full = [q.s * p.body_full @ q.R.T + q.T for p, q in zip(ev.people, people, strict=True)]
+def _worlds(ev: JointEvidence, people: list[Pose], objects: list[Pose], with_full: bool = True):
+    """People's full meshes (None unless ``with_full``), proxies and objects, placed."""
+    full = [q.s * p.body_full @ q.R.T + q.T for p, q in zip(ev.people, people, strict=True)] \
+        if with_full else None
     proxy = [q.s * p.body_proxy @ q.R.T + q.T for p, q in zip(ev.people, people, strict=True)]
     objs = [q.s * o.vertices @ q.R.T + q.T for o, q in zip(ev.objects, objects, strict=True)]
     return full, proxy, objs
@@ -191,7 +194,7 @@ def _worlds(ev: JointEvidence, people: list[Pose], objects: list[Pose]):
 
 def log_depths(ev: JointEvidence, people: list[Pose], objects: list[Pose]) -> Tensor:
     """(N,) log depth of each person's proxy centroid and each object's translation."""
-    _, proxy, _ = _worlds(ev, people, objects)
+    _, proxy, _ = _worlds(ev, people, objects, with_full=False)
     z = [torch.log(v[:, 2].mean()) for v in proxy] + [torch.log(q.T[2]) for q in objects]
     return torch.stack(z)
 
@@ -200,7 +203,7 @@ def joint_loss(ev: JointEvidence, people: list[Pose], objects: list[Pose]
                ) -> dict[str, Tensor]:
     """The weighted terms of L for the instances at ``people`` / ``objects`` poses."""
     st, on = ev.settings, ev.settings.terms
-    full, proxy, objs = _worlds(ev, people, objects)
+    full, proxy, objs = _worlds(ev, people, objects, with_full=not st.depth_proxy)
     anchor = (proxy + objs)[0] if (proxy or objs) else None
     zero = anchor.sum() * 0.0
     terms: dict[str, Tensor] = {}
@@ -224,8 +227,12 @@ def joint_loss(ev: JointEvidence, people: list[Pose], objects: list[Pose]
             ev.person_row["scale_person"]
         terms["scale_person"] = w * ((torch.stack([q.s for q in people]) - 1.0) ** 2).sum()
     if "depth" in on and len(ev.kinds) > 1 and bool((ev.pair_weight > 0).any()):
-        faces = [p.faces for p in ev.people] + [o.faces for o in ev.objects]
-        out = render_meshes(full + objs, faces, ev.cam, settings=RenderSettings(),
+        if st.depth_proxy:
+            bodies, faces = proxy, [p.proxy_faces for p in ev.people]
+        else:
+            bodies, faces = full, [p.faces for p in ev.people]
+        out = render_meshes(bodies + objs, faces + [o.faces for o in ev.objects], ev.cam,
+                            settings=RenderSettings(),
                             with_depth=True, with_silhouette=False)  # depth and coverage only
         terms["depth"] = pairwise_ordinal_depth(out.depth, out.coverage, ev.masks, None,
                                                 ev.pair_weight, st.max_gap, ev.area,
