@@ -68,7 +68,8 @@ EXTRAS = ("pruned_search", "subset_bound", "visible_rotation", "depth_search", "
           "iou_subset", "occluder_order", "contact_evidence")
 # Extras of ours that are switched off until they earn their place on the tuning split (no
 # ablation: `method.extras.<name>.enabled=true` tries one).
-OPTIONAL_EXTRAS = ("ground_plane", "depth_prior", "joint_humans", "proxy_depth")
+OPTIONAL_EXTRAS = ("ground_plane", "depth_prior", "joint_humans", "proxy_depth",
+                   "ground_first")
 DETECTORS = ("colour_key", "coco")
 BODY_MODELS = ("anny", "smplx")
 INPAINTERS = ("telea", "ns", "biharmonic", "exemplar")

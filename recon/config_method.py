@@ -260,6 +260,20 @@ class ProxyDepthExtra:
 
 
 @dataclass
+class GroundFirstExtra:
+    """Before the human stage: the ground plane (``recon.extras.ground_plane``) fitted
+    robustly to the regressed soles of the people the evidence shows standing, and each of
+    them slid along its viewing rays onto it by its share of the residual
+    (``recon.extras.ground_support``). A regressor's per-person depth error (a body's size
+    regressed to the mean) averages out over the people standing on one floor. Objects are
+    left to the joint stage."""
+
+    enabled: bool = False
+    people_sigma: float = MISSING  # a regressed person's relative depth uncertainty
+    gate: float = MISSING  # inlier test after the robust fit, standard deviations
+
+
+@dataclass
 class Extras:
     """What ours adds to the paper; each is switched here and ablated by its own file."""
 
@@ -278,6 +292,7 @@ class Extras:
     ground_plane: GroundPlaneExtra = field(default_factory=GroundPlaneExtra)
     contact_evidence: ContactEvidenceExtra = field(default_factory=ContactEvidenceExtra)
     proxy_depth: ProxyDepthExtra = field(default_factory=ProxyDepthExtra)
+    ground_first: GroundFirstExtra = field(default_factory=GroundFirstExtra)
 
 
 @dataclass

@@ -3,6 +3,7 @@
     detections  -> people placed from the regressor output (depth f / sigma)
                 -> stage 2: object 6-DoF fitting (occluder subsets, inpainting, L_occ-sil)
                 -> initial scene = people as placed + objects as fitted (independent composition)
+                -> ours' ground_first: standing people slid onto the fitted ground (if on)
                 -> stage 1: human-human optimisation (if the method has it)
                 -> stage 3: joint human-object optimisation (if the method has it)
 
@@ -37,6 +38,7 @@ from recon.pipeline_parts import (
     fit_objects,
     grids_for_objects,
     grids_for_people,
+    ground_first,
     stage_settings,
     to_scene,
 )
@@ -149,6 +151,8 @@ def reconstruct_scene(inp: SceneInput, cfg, tracker=None, cache: DiskCache | Non
     stages.append(obj_record)
     init = to_scene(inp, people, objects, model, stage="init", initial=True)
 
+    if settings.ground_first is not None and people:
+        stages.append(ground_first(people, objects, inp.camera, settings))
     callback = _callback(tracker)
     if settings.humans_enabled and len(people) > 1:
         with PeakMemory(device) as m_humans:

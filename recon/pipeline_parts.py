@@ -315,3 +315,29 @@ def to_scene(inp, people: list[Person], objects: list[ObjectFit], model, stage: 
                       "fit_loss": o.loss}))
     return Scene(inp.camera, instances, image=inp.image,
                  meta={"stage": stage, "scene": inp.name, "initial": initial})
+
+
+def ground_first(people: list[Person], objects: list[ObjectFit], camera, settings: StageSettings
+                 ) -> StageRecord:
+    """Ours' ground_first, in place on ``people``: the plane fitted to the regressed soles of
+    the people judged standing, each inlier slid along its viewing rays onto it by its share
+    of the residual (``recon.extras.ground_support.place_on_ground``, people only). People the
+    image shows resting on an object (the contact decisions ours' joint stage makes, when it
+    makes them) are not candidates. The record's meta holds the plane, the decisions and the
+    moves (``ground_plane``) for the recording."""
+    from recon.extras.contact_evidence import decide_contacts, supported_people
+    from recon.extras.ground_support import place_on_ground
+    from recon.optimize.common import Timer
+    from recon.optimize.joint import ground_meta
+
+    record = StageRecord("ground")
+    with Timer() as timer:
+        supported: set[int] = set()
+        decision = settings.joint.contact_decision if settings.joint is not None else None
+        if decision is not None and people and objects:
+            K = torch.as_tensor(camera.K, dtype=torch.float32, device=people[0].t0.device)
+            supported = supported_people(decide_contacts(people, objects, K, *decision))
+        rec = place_on_ground(people, [], camera, settings.ground_first, supported)
+    record.meta["ground_plane"] = ground_meta(rec)
+    record.seconds = timer.seconds
+    return record

@@ -26,6 +26,8 @@ class StageSettings:
     joint: JointStageSettings | None
     occlusion: dict
     detector: str = "colour_key"  # data.detector: what re-detects on inpainted crops
+    # ours' ground_first: people placed on the fitted ground before the human stage (None: off)
+    ground_first: GroundSettings | None = None
 
 
 def stage_settings(cfg) -> StageSettings:
@@ -38,9 +40,13 @@ def stage_settings(cfg) -> StageSettings:
     joint = joint_settings(cfg) if m.joint.enabled else None
     occlusion = {k: cfg.occlusion[k] for k in
                  ("iou_threshold", "max_occluders", "inpainter", "dilate", "radius")}
+    ground_first = None
+    if _on(cfg, "ground_first"):
+        g = m.extras.ground_first
+        ground_first = GroundSettings(float(g.people_sigma), 1.0, float(g.gate), objects=False)
     return StageSettings(humans_on, humans, objects,
                          bool(m.objects.occluder_subsets), bool(m.joint.enabled), joint,
-                         occlusion, str(cfg.data.detector))
+                         occlusion, str(cfg.data.detector), ground_first)
 
 
 def _on(cfg, extra: str) -> bool:

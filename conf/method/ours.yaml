@@ -35,6 +35,9 @@
 #   along its viewing rays onto it, weighted by its depth uncertainty; a term keeps it there;
 # - joint_humans (off; recon.stage_settings): the paper's human stage is skipped, people
 #   placed by the joint stage alone;
+# - ground_first (off; recon.pipeline_parts.ground_first): before the human stage, the
+#   ground plane fitted to the regressed soles of the people seen standing, each of them slid
+#   along its viewing rays onto it by its share of the residual;
 # - proxy_depth (off; recon.optimize.joint_loss): the depth-order term renders people's
 #   collision proxies instead of their full meshes (a faster render, the same bodies);
 # - contact_evidence (recon.extras.contact_evidence): person-object part contacts decided once
@@ -134,6 +137,11 @@ extras:
     # (better in 6 scenes, worse in 5), objects 0.754 / 0.338 vs 0.724 / 0.303, PCDR 64.0 vs
     # 67.5 %. Try it with method.extras.joint_humans.enabled=true
     enabled: false
+  ground_first:
+    # off until measured on the tuning split
+    enabled: false
+    people_sigma: 0.06  # the regressor's depth error (synth-v2's calibration: ~6 %)
+    gate: 3.0
   proxy_depth:
     # off until measured on the tuning split: the depth term renders people's proxies
     enabled: false
