@@ -5,6 +5,7 @@ their true depths, the rider stays."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import pytest
@@ -217,3 +218,37 @@ def test_the_recording_shows_the_plane_and_the_decisions():
     assert "pitch 11.0 deg" in t.texts["stages/joint/ground_plane/decisions"]
     log_contacts(t, "joint", [["h0", "o1", "right_palm", "handle", 0.9]])
     assert "h0 right_palm - o1 handle" in t.texts["stages/joint/contacts"]
+
+
+def test_ground_first_slides_regressed_people_towards_their_true_depth(body_model):
+    """Four standing people whose regressor got each one's size and depth wrong by the same
+    factor (a body regressed to the mean height: +8, -6, -7, +5 %, its projection right):
+    ours' ground_first, before any stage, fits the plane to those regressed soles and slides
+    every one of them back along its rays, about half of the way (four points and three
+    unknowns leave the plane about as uncertain as each person at its ray: 0.26 -> 0.15 in
+    sum |log depth error|); the record says so."""
+    from recon.config import compose_config
+    from recon.pipeline_parts import ground_first, stage_settings
+    from recon.scene import Camera
+
+    camera = Camera.default(640, 480)
+    errors = {"h0": 1.08, "h1": 0.94, "h2": 0.93, "h3": 1.05}
+    spots = {"h0": (-1.2, 5.0), "h1": (0.4, 6.0), "h2": (1.5, 7.5), "h3": (-0.2, 8.5)}
+    people = []
+    for i, k in errors.items():
+        p = _person(body_model, "standing", *spots[i], 1.0, i, camera)
+        # the regressor's output: the body and its translation scaled by k about the camera
+        people.append(dataclasses.replace(p, body_full=k * p.body_full,
+                                          body_proxy=k * p.body_proxy, t0=k * p.t0))
+    settings = stage_settings(compose_config(
+        ["tracker=none", "method.extras.ground_first.enabled=true"]))
+    assert settings.ground_first is not None and not settings.ground_first.objects
+    assert stage_settings(compose_config(["tracker=none"])).ground_first is None
+    record = ground_first(people, [], camera, settings)
+    meta = record.meta["ground_plane"]
+    assert record.name == "ground" and set(meta["moved"]) == set(errors)
+    before = sum(abs(math.log(k)) for k in errors.values())
+    # the depth each person ends at, relative to the true one: k * s
+    after = sum(abs(math.log(errors[p.id]) + float(p.log_s)) for p in people)
+    assert after < 0.65 * before, (before, after)
+    assert abs(meta["height"] - HEIGHT) < 0.08
