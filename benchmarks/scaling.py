@@ -47,7 +47,7 @@ from recon.harness.scenes import find_scenes
 from recon.perception.occluders import box_iou
 from recon.pipeline import load_scene_input, reconstruct_scene
 
-STAGES = ("detect", "place_humans", "objects", "humans", "joint")
+STAGES = ("detect", "place_humans", "objects", "ground", "humans", "joint")
 COCO_PERSON = 1
 
 # Profile groups: (label, file suffix, function names or None for every function there).

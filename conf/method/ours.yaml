@@ -143,7 +143,11 @@ extras:
     people_sigma: 0.06  # the regressor's depth error (synth-v2's calibration: ~6 %)
     gate: 3.0
   proxy_depth:
-    # off until measured on the tuning split: the depth term renders people's proxies
+    # off: synth-v3 tune, 12 scenes (recon-run -m method=ours data.split=tune
+    # method.extras.proxy_depth.enabled=false,true): 1.7x faster (scene seconds 452 -> 262 in
+    # all, two jobs side by side), people better in 5 scenes and worse in 1 (001_ho: 0.285 ->
+    # 0.467 m), mean 0.293 -> 0.302 m, one person pair colliding (E_H-col 0 -> 7.1 %),
+    # objects 0.504 -> 0.497 m. Try it with method.extras.proxy_depth.enabled=true
     enabled: false
   contact_evidence:
     enabled: true
