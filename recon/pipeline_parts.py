@@ -323,7 +323,9 @@ def ground_first(people: list[Person], objects: list[ObjectFit], camera, setting
     the people judged standing, each inlier slid along its viewing rays onto it by its share
     of the residual (``recon.extras.ground_support.place_on_ground``, people only). People the
     image shows resting on an object (the contact decisions ours' joint stage makes, when it
-    makes them) are not candidates. The record's meta holds the plane, the decisions and the
+    makes them) are not candidates. A placed person's ``scale_ref`` becomes its new scale, so
+    the person-scale prior of the later stages holds it on the plane rather than pulling it
+    back to the regressor's depth. The record's meta holds the plane, the decisions and the
     moves (``ground_plane``) for the recording."""
     from recon.extras.contact_evidence import decide_contacts, supported_people
     from recon.extras.ground_support import place_on_ground
@@ -338,6 +340,9 @@ def ground_first(people: list[Person], objects: list[ObjectFit], camera, setting
             K = torch.as_tensor(camera.K, dtype=torch.float32, device=people[0].t0.device)
             supported = supported_people(decide_contacts(people, objects, K, *decision))
         rec = place_on_ground(people, [], camera, settings.ground_first, supported)
+        for p in people:  # the plane is evidence: the scale prior now holds people there
+            if p.id in rec.moved:
+                p.scale_ref = float(torch.exp(p.log_s))
     record.meta["ground_plane"] = ground_meta(rec)
     record.seconds = timer.seconds
     return record

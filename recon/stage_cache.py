@@ -52,7 +52,7 @@ def _person_key(p: Person) -> list:
     return [p.id, p.body_full.detach().cpu().numpy(), p.body_proxy.detach().cpu().numpy(),
             p.R0.cpu().numpy(), p.t0.cpu().numpy(),
             *[getattr(p, k).detach().cpu().numpy() for k in _PERSON_PARAMS],
-            p.mask if p.mask is not None else "no mask"]
+            p.mask if p.mask is not None else "no mask", p.scale_ref]
 
 
 def _object_key(o: ObjectFit) -> list:

@@ -135,7 +135,7 @@ def optimise_joint(people: list[Person], objects: list[ObjectFit], person_grids,
             # term can pull (a zero penetration sum has a zero gradient) or nothing ramps
             rest = at_rest(params.tensors, optimiser) and (
                 settings.collision_ramp == 1.0
-                or all(float(terms[k]) == 0.0 for k in COLLISION_TERMS if k in terms))
+                or all(float(terms[k].detach()) == 0.0 for k in COLLISION_TERMS if k in terms))
             record_iteration("joint", it, it + 1 if rest else settings.iterations,
                              settings.log_every, terms, total, params.tensors, record,
                              callback, lambda: params.meshes(ev))

@@ -18,7 +18,8 @@ person row's collision and inter. A term not in ``LossSettings.terms`` is not co
 - inter / inter_part / h_interaction: pairs by PHOSA's tests (``recon.losses.interaction``),
   decided every call without gradient; the centroids' MSE, mean over pairs;
 - scale: sum over objects of (s - mean)^2 in PHOSA's units (half the object's size in
-  metres); scale_person: sum over people of (s - 1)^2;
+  metres); scale_person: sum over people of (s / s_ref - 1)^2 (s_ref 1, the regressor's size,
+  unless ours' ground_first placed the person);
 - h_collision / ho_collision: SDF penetration (``recon.losses.collision``) between people /
   between people and objects whose boxes overlap;
 - depth_prior / reprojection: ``recon.losses.depth_prior`` / ``recon.losses.reprojection``;
@@ -160,6 +161,7 @@ class JointEvidence:
                 self.kinds, [self.person_row] * len(people) + self.rows).to(device)
         self.crops = [self._crop(o, device) for o in objects]
         self.K = torch.as_tensor(camera.K, dtype=torch.float32, device=device)
+        self.scale_ref = torch.tensor([p.scale_ref for p in people], device=device)
         with torch.no_grad():
             self.reference = torch.stack([p.world("proxy").mean(0) for p in people]) \
                 if people else None
@@ -225,7 +227,8 @@ def joint_loss(ev: JointEvidence, people: list[Pose], objects: list[Pose]
     if people and "scale_person" in on:
         w = st.person_scale_weight if st.person_scale_weight is not None else \
             ev.person_row["scale_person"]
-        terms["scale_person"] = w * ((torch.stack([q.s for q in people]) - 1.0) ** 2).sum()
+        s = torch.stack([q.s for q in people]) / ev.scale_ref
+        terms["scale_person"] = w * ((s - 1.0) ** 2).sum()
     if "depth" in on and len(ev.kinds) > 1 and bool((ev.pair_weight > 0).any()):
         if st.depth_proxy:
             bodies, faces = proxy, [p.proxy_faces for p in ev.people]

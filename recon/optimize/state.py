@@ -38,6 +38,9 @@ class Person:
     mask: np.ndarray | None  # (H, W) visible mask at full resolution, None when undetected
     part_ids: dict[str, Tensor] = field(default_factory=dict)  # proxy vertex ids per body part
     detection: int | None = None  # index of its detection (None when undetected)
+    # the intrinsic scale the person-scale prior holds it to: the regressor's (1), or where
+    # evidence placed it before the stages (ours' ground_first)
+    scale_ref: float = 1.0
     omega: Tensor = None  # (3,)
     dt: Tensor = None  # (3,)
     log_s: Tensor = None  # ()
