@@ -252,3 +252,6 @@ def test_ground_first_slides_regressed_people_towards_their_true_depth(body_mode
     after = sum(abs(math.log(errors[p.id]) + float(p.log_s)) for p in people)
     assert after < 0.65 * before, (before, after)
     assert abs(meta["height"] - HEIGHT) < 0.08
+    # the later stages' person-scale prior holds each person where the plane put it
+    assert all(p.scale_ref == pytest.approx(math.exp(float(p.log_s))) for p in people)
+    assert any(p.scale_ref != 1.0 for p in people)
