@@ -274,6 +274,17 @@ class GroundFirstExtra:
 
 
 @dataclass
+class PersonEvidenceExtra:
+    """Human and joint stages: people are tied to each other by evidence only (collision,
+    depth order, ours' ground plane); the paper's person-person interaction term
+    (h_interaction: the squared distance between the centroids of people whose boxes overlap
+    and whose depths are within ``h_z_threshold``, least when they coincide, which two people
+    never do) is dropped."""
+
+    enabled: bool = False
+
+
+@dataclass
 class Extras:
     """What ours adds to the paper; each is switched here and ablated by its own file."""
 
@@ -293,6 +304,7 @@ class Extras:
     contact_evidence: ContactEvidenceExtra = field(default_factory=ContactEvidenceExtra)
     proxy_depth: ProxyDepthExtra = field(default_factory=ProxyDepthExtra)
     ground_first: GroundFirstExtra = field(default_factory=GroundFirstExtra)
+    person_evidence: PersonEvidenceExtra = field(default_factory=PersonEvidenceExtra)
 
 
 @dataclass

@@ -105,6 +105,8 @@ def human_settings(cfg) -> HumanStageSettings:
         extra["reprojection"] = float(ex.reprojection.humans)
     if _on(cfg, "proxy_depth"):
         extra["depth_proxy"] = True
+    if _on(cfg, "person_evidence"):
+        terms.discard("h_interaction")
     if _on(cfg, "human_scale_prior"):
         terms.add("scale_person")
         extra["person_scale_weight"] = float(ex.human_scale_prior.weight)
@@ -134,6 +136,8 @@ def joint_settings(cfg) -> JointStageSettings:
         extra["reprojection"] = float(ex.reprojection.joint)
     if _on(cfg, "proxy_depth"):
         extra["depth_proxy"] = True
+    if _on(cfg, "person_evidence"):
+        terms.discard("h_interaction")
     if _on(cfg, "ground_plane"):
         terms.add("ground")
         extra["ground"] = float(ex.ground_plane.weight)

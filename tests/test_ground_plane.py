@@ -243,7 +243,8 @@ def test_ground_first_slides_regressed_people_towards_their_true_depth(body_mode
     settings = stage_settings(compose_config(
         ["tracker=none", "method.extras.ground_first.enabled=true"]))
     assert settings.ground_first is not None and not settings.ground_first.objects
-    assert stage_settings(compose_config(["tracker=none"])).ground_first is None
+    assert stage_settings(compose_config(
+        ["tracker=none", "ablation=no_ground_first"])).ground_first is None
     record = ground_first(people, [], camera, settings)
     meta = record.meta["ground_plane"]
     assert record.name == "ground" and set(meta["moved"]) == set(errors)

@@ -35,9 +35,11 @@
 #   along its viewing rays onto it, weighted by its depth uncertainty; a term keeps it there;
 # - joint_humans (off; recon.stage_settings): the paper's human stage is skipped, people
 #   placed by the joint stage alone;
-# - ground_first (off; recon.pipeline_parts.ground_first): before the human stage, the
+# - ground_first (recon.pipeline_parts.ground_first): before the human stage, the
 #   ground plane fitted to the regressed soles of the people seen standing, each of them slid
 #   along its viewing rays onto it by its share of the residual;
+# - person_evidence (recon.stage_settings): people tied to each other by evidence only
+#   (collision, depth order, the ground): the paper's centroid pull h_interaction is dropped;
 # - proxy_depth (off; recon.optimize.joint_loss): the depth-order term renders people's
 #   collision proxies instead of their full meshes (a faster render, the same bodies);
 # - contact_evidence (recon.extras.contact_evidence): person-object part contacts decided once
@@ -138,10 +140,19 @@ extras:
     # 67.5 %. Try it with method.extras.joint_humans.enabled=true
     enabled: false
   ground_first:
-    # off until measured on the tuning split
-    enabled: false
+    # synth-v3 tune, 12 scenes (recon-run -m method=ours data.split=tune
+    # method.extras.ground_first.enabled=false,true, person_evidence off): people 0.293 /
+    # 0.295 -> 0.279 / 0.285 m (mean / median; better in 6 scenes, worse in 1: 006_mixed),
+    # people catastrophes 3 -> 2 of 32, PCDR 80.1 -> 79.3 %, E_H-depth 25.8 -> 22.8 %, objects
+    # unchanged (0.504 -> 0.507 m). With person_evidence: people 0.252 / 0.265
+    enabled: true
     people_sigma: 0.06  # the regressor's depth error (synth-v2's calibration: ~6 %)
     gate: 3.0
+  person_evidence:
+    # synth-v3 tune, 12 scenes, with ground_first: people 0.279 / 0.285 -> 0.252 / 0.265 m
+    # (mean / median), E_H-depth 22.8 -> 3.1 %, PCDR 79.3 -> 77.6 % (people pairs the paper's
+    # pull had put at one depth, right by the same-layer rule), objects unchanged
+    enabled: true
   proxy_depth:
     # off: synth-v3 tune, 12 scenes (recon-run -m method=ours data.split=tune
     # method.extras.proxy_depth.enabled=false,true): 1.7x faster (scene seconds 452 -> 262 in
