@@ -179,6 +179,15 @@ def test_proxy_depth_switches_the_depth_render_of_both_stages_only():
     assert on.objects == off.objects
 
 
+def test_person_evidence_drops_only_the_papers_person_pull_from_both_stages():
+    assert "person_evidence" in EXTRAS and "ground_first" in EXTRAS
+    ours, back = _settings(), _settings(["ablation=no_person_evidence"])
+    for stage in ("humans", "joint"):
+        on, off = getattr(ours, stage).loss.terms, getattr(back, stage).loss.terms
+        assert off - on == {"h_interaction"} and on <= off
+    assert "h_interaction" in _settings(["method=paper"]).humans.loss.terms
+
+
 def test_the_ground_plane_is_off_in_ours_until_switched_on():
     assert "ground_plane" in OPTIONAL_EXTRAS and "ground_plane" not in EXTRAS
     assert not compose_config().method.extras.ground_plane.enabled
