@@ -20,7 +20,7 @@ def test_a_cached_rerun_gives_the_same_scene_without_optimising(occluded_suite, 
     first = reconstruct_scene(inp, cfg, cache=cache)
     second = reconstruct_scene(inp, cfg, cache=cache)
     names = [s.name for s in first.stages]
-    assert names == ["detect", "place_humans", "objects", "humans", "joint"]
+    assert names == ["detect", "place_humans", "objects", "ground", "humans", "joint"]
     again = {s.name: s for s in second.stages}
     assert again["joint"].meta.get("cached") and again["humans"].meta.get("cached")
     assert again["joint"].history == {s.name: s for s in first.stages}["joint"].history
