@@ -24,6 +24,22 @@ from recon.losses._checks import check_shape, empty_zero
 PHOSA_IMAGE_SIZE = 640  # PHOSA's image long side: its pixel sums are counted at this size
 
 
+def _check_inputs(depth: Tensor, coverage: Tensor, masks: Tensor, max_gap: float,
+                  reduction: str) -> tuple[int, int, int]:
+    """Both forms' argument checks; returns (N, H, W)."""
+    if reduction not in ("phosa", "pair", "image"):
+        raise input_error(None, "reduction", reduction, "'phosa', 'pair' or 'image'")
+    check_shape("depth", depth, (None, None, None))
+    n, h, w = depth.shape
+    check_shape("coverage", coverage, (n, h, w), floating=False)
+    check_shape("masks", masks, (n, h, w), floating=False)
+    if coverage.dtype != torch.bool or masks.dtype != torch.bool:
+        raise input_error(None, "coverage/masks", (coverage.dtype, masks.dtype), "bool tensors")
+    if not max_gap > 0:
+        raise input_error(None, "max_gap", max_gap, "a positive number")
+    return n, h, w
+
+
 def pairwise_ordinal_depth(depth: Tensor, coverage: Tensor, masks: Tensor,
                            pair_mask: Tensor | None = None, pair_weight: Tensor | None = None,
                            max_gap: float = 2.0, pixel_area: float = 1.0,
@@ -52,16 +68,7 @@ def pairwise_ordinal_depth(depth: Tensor, coverage: Tensor, masks: Tensor,
     an (N, N, H, W) tensor), so its cost grows with the overlapping pairs' contested area, not
     with N^2 H W. ``pairwise_ordinal_depth_dense`` is the every-pair form it equals.
     """
-    if reduction not in ("phosa", "pair", "image"):
-        raise input_error(None, "reduction", reduction, "'phosa', 'pair' or 'image'")
-    check_shape("depth", depth, (None, None, None))
-    n, h, w = depth.shape
-    check_shape("coverage", coverage, (n, h, w), floating=False)
-    check_shape("masks", masks, (n, h, w), floating=False)
-    if coverage.dtype != torch.bool or masks.dtype != torch.bool:
-        raise input_error(None, "coverage/masks", (coverage.dtype, masks.dtype), "bool tensors")
-    if not max_gap > 0:
-        raise input_error(None, "max_gap", max_gap, "a positive number")
+    n, h, w = _check_inputs(depth, coverage, masks, max_gap, reduction)
     if pair_weight is not None:
         check_shape("pair_weight", pair_weight, (n, n))
     eye = torch.eye(n, dtype=torch.bool, device=depth.device)
@@ -134,16 +141,7 @@ def pairwise_ordinal_depth_dense(depth: Tensor, coverage: Tensor, masks: Tensor,
     the value does not depend on the resolution; "image" the pixel sum over the image's
     pixel count (the mean over the image). ``pixel_area`` applies to "phosa" only.
     """
-    if reduction not in ("phosa", "pair", "image"):
-        raise input_error(None, "reduction", reduction, "'phosa', 'pair' or 'image'")
-    check_shape("depth", depth, (None, None, None))
-    n, h, w = depth.shape
-    check_shape("coverage", coverage, (n, h, w), floating=False)
-    check_shape("masks", masks, (n, h, w), floating=False)
-    if coverage.dtype != torch.bool or masks.dtype != torch.bool:
-        raise input_error(None, "coverage/masks", (coverage.dtype, masks.dtype), "bool tensors")
-    if not max_gap > 0:
-        raise input_error(None, "max_gap", max_gap, "a positive number")
+    n, h, w = _check_inputs(depth, coverage, masks, max_gap, reduction)
     allowed = torch.ones(n, n, dtype=torch.bool, device=depth.device)
     if pair_mask is not None:
         check_shape("pair_mask", pair_mask, (n, n), floating=False)
