@@ -198,3 +198,42 @@ def test_the_human_stage_runs_the_joint_loss_of_the_people(body_model):
     record = optimise_humans(people, grids_for_people(people, None), CAM, settings)
     assert set(record.history) >= {"h_collision", "depth", "total"}
     assert record.history["h_collision"][-1] < 0.25 * record.history["h_collision"][0]
+
+
+def test_a_person_turned_once_gives_the_same_joint_loss_and_gradient(body_model):
+    """The joint stage turns each person's meshes once (fixed_person_pose): with a rotated,
+    shifted person, every term and the gradient on the person's scale and shift match the
+    pose computed afresh each step, to float rounding."""
+    from recon.optimize.joint_loss import (
+        JointEvidence,
+        fixed_person_pose,
+        joint_loss,
+        object_pose,
+        person_pose,
+    )
+    from recon.pipeline_parts import grids_for_objects, grids_for_people
+
+    person, laptop = _person_and_laptop(body_model, overlap=True)
+    with torch.no_grad():
+        person.omega += torch.tensor([0.1, -0.4, 0.05])
+        person.dt += torch.tensor([0.05, 0.0, -0.1])
+    ev = JointEvidence([person], [laptop], grids_for_people([person], None),
+                       grids_for_objects([laptop], None), CAM, _settings("ours").joint.loss,
+                       "cpu")
+    fixed = fixed_person_pose(person)
+    out = []
+    for how in ("afresh", "fixed"):
+        scale = torch.tensor(1.02, requires_grad=True)
+        shift = torch.tensor([0.01, -0.02, 0.03], requires_grad=True)
+        pose = person_pose(person, scale, shift, fixed if how == "fixed" else None)
+        terms = joint_loss(ev, [pose], [object_pose(laptop)])
+        sum(terms.values()).backward()
+        out.append(({k: float(v.detach()) for k, v in terms.items()}, scale.grad.clone(),
+                    shift.grad.clone()))
+    (t0, gs0, gd0), (t1, gs1, gd1) = out
+    assert set(t0) == set(t1) and len(t0) > 3
+    for name in t0:
+        assert t1[name] == pytest.approx(t0[name], rel=1e-4, abs=1e-7), name
+    assert torch.allclose(gs1, gs0, rtol=1e-3, atol=1e-6)
+    assert torch.allclose(gd1, gd0, rtol=1e-3, atol=1e-6)
+    assert float(gs0.abs()) > 0  # the terms do pull on the person

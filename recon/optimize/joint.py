@@ -42,6 +42,7 @@ from recon.optimize.joint_loss import (
     JointEvidence,
     LossSettings,
     Pose,
+    fixed_person_pose,
     joint_loss,
     log_depths,
     object_pose,
@@ -166,6 +167,7 @@ class _Parameters:
                  optimise: tuple[str, ...], device):
         self.people, self.objects = people, objects
         n = len(people)
+        self.fixed = [fixed_person_pose(p) for p in people]  # constant here: taken once
         self.s_p = torch.ones(n, device=device, requires_grad="scale" in optimise)
         self.dt = torch.zeros(n, 3, device=device, requires_grad="translation" in optimise)
         self.tensors = [t for t in (self.s_p, self.dt) if t.requires_grad and n]
@@ -180,7 +182,8 @@ class _Parameters:
             self.tensors += [self.r6, self.t, self.s_o]
 
     def poses(self) -> tuple[list[Pose], list[Pose]]:
-        people = [person_pose(p, self.s_p[k], self.dt[k]) for k, p in enumerate(self.people)]
+        people = [person_pose(p, self.s_p[k], self.dt[k], self.fixed[k])
+                  for k, p in enumerate(self.people)]
         objects = []
         if self.objects:
             R = rot6d_to_matrix(self.r6)

@@ -100,17 +100,39 @@ class Pose:
     R: Tensor  # (3, 3)
     T: Tensor  # (3,)
     s: Tensor  # ()
+    # a person's body meshes already turned by a constant R ({"full", "proxy"}: v @ R.T),
+    # taken once for a stage that does not turn people (the joint stage)
+    turned: dict[str, Tensor] | None = None
+
+    def place(self, v: Tensor, which: str | None = None) -> Tensor:
+        """world = s * R @ v + T for own-frame vertices v (``which``: v is that turned mesh)."""
+        if which is not None and self.turned is not None:
+            return self.s * self.turned[which] + self.T
+        return self.s * v @ self.R.T + self.T
 
 
-def person_pose(p: Person, scale: Tensor | None = None, shift: Tensor | None = None) -> Pose:
+def person_pose(p: Person, scale: Tensor | None = None, shift: Tensor | None = None,
+                fixed: Pose | None = None) -> Pose:
     """A person's pose, times an extra intrinsic scale about the camera centre (PHOSA's) and
-    with an extra translation (both optional)."""
-    R, T, s = p.similarity()
+    with an extra translation (both optional); ``fixed`` is the person's pose taken earlier
+    (:func:`fixed_person_pose`) for a stage that leaves the person's own parameters alone."""
+    if fixed is not None:
+        R, T, s, turned = fixed.R, fixed.T, fixed.s, fixed.turned
+    else:
+        (R, T, s), turned = p.similarity(), None
     if shift is not None:
         T = T + s * shift
     if scale is not None:
         T, s = scale * T, scale * s
-    return Pose(R, T, s)
+    return Pose(R, T, s, turned)
+
+
+def fixed_person_pose(p: Person) -> Pose:
+    """The person's pose now, with its body meshes turned once (no gradient: for a stage that
+    does not move the person's own rotation, translation and scale)."""
+    with torch.no_grad():
+        R, T, s = p.similarity()
+        return Pose(R, T, s, {"full": p.body_full @ R.T, "proxy": p.body_proxy @ R.T})
 
 
 def object_pose(o: ObjectFit) -> Pose:
@@ -187,10 +209,10 @@ class JointEvidence:
 
 def _worlds(ev: JointEvidence, people: list[Pose], objects: list[Pose], with_full: bool = True):
     """People's full meshes (None unless ``with_full``), proxies and objects, placed."""
-    full = [q.s * p.body_full @ q.R.T + q.T for p, q in zip(ev.people, people, strict=True)] \
+    full = [q.place(p.body_full, "full") for p, q in zip(ev.people, people, strict=True)] \
         if with_full else None
-    proxy = [q.s * p.body_proxy @ q.R.T + q.T for p, q in zip(ev.people, people, strict=True)]
-    objs = [q.s * o.vertices @ q.R.T + q.T for o, q in zip(ev.objects, objects, strict=True)]
+    proxy = [q.place(p.body_proxy, "proxy") for p, q in zip(ev.people, people, strict=True)]
+    objs = [q.place(o.vertices) for o, q in zip(ev.objects, objects, strict=True)]
     return full, proxy, objs
 
 
