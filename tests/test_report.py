@@ -63,6 +63,11 @@ def test_every_section_is_there_with_the_command_and_versions(built):
     assert "- τ (occlusion.iou_threshold): 0.1, 0.3" in text
     assert "- code version: 0.1.0+toy" in text and "| torch | 2.13.0+cpu |" in text
     assert "percentile bootstrap" in text
+    # each job's row names the code that computed it (a sweep may merge jobs of several)
+    head = text.split("## What was run", 1)[1].split("\n## ", 1)[0]
+    job_rows = [ln for ln in head.splitlines()
+                if ln.startswith("| `")]
+    assert sum("| `0.1.0+toy` |" in ln for ln in job_rows) >= 3  # the three ok jobs at least
 
 
 def test_table1_is_paired_with_n_bootstrap_intervals_and_the_best_bold(built):

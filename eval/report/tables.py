@@ -179,15 +179,16 @@ def kind_blocks(sweep: SweepTable, metrics: Sequence[str] = TABLE_METRICS) -> st
 
 
 def job_table(sweep: SweepTable) -> str:
-    """Every job folder with its identity and status."""
-    lines = ["| job folder | method | ablation | τ | seed | status | scenes ok |",
-             "|---|---|---|---:|---:|---|---:|"]
+    """Every job folder with its identity, the code version that computed it and its status."""
+    lines = ["| job folder | method | ablation | τ | seed | code | status | scenes ok |",
+             "|---|---|---|---:|---:|---|---|---:|"]
     for j in sweep.jobs:
         ok = sum(s.status == "ok" for s in j.scenes)
         tau = NOT_AVAILABLE if j.tau is None else f"{j.tau:g}"
         seed = NOT_AVAILABLE if j.seed is None else str(j.seed)
+        code = f"`{j.code_version}`" if j.code_version else NOT_AVAILABLE
         lines.append(f"| `{j.name}` | {j.method or NOT_AVAILABLE} | "
-                     f"{j.ablation or NOT_AVAILABLE} | {tau} | {seed} | {j.status} | "
+                     f"{j.ablation or NOT_AVAILABLE} | {tau} | {seed} | {code} | {j.status} | "
                      f"{ok}/{len(j.scenes)} |")
     return "\n".join(lines) + "\n"
 
