@@ -260,6 +260,16 @@ class ProxyDepthExtra:
 
 
 @dataclass
+class ShortScheduleExtra:
+    """Human and joint stages: ``factor`` times each stage's Adam steps (PHOSA's 400) at its
+    learning rate divided by ``factor`` (PHOSA's 1e-3): the same path length Adam can cover
+    in fewer steps. An approximation, measured on the tuning split."""
+
+    enabled: bool = False
+    factor: float = MISSING
+
+
+@dataclass
 class GroundFirstExtra:
     """Before the human stage: the ground plane (``recon.extras.ground_plane``) fitted
     robustly to the regressed soles of the people the evidence shows standing, and each of
@@ -305,6 +315,7 @@ class Extras:
     proxy_depth: ProxyDepthExtra = field(default_factory=ProxyDepthExtra)
     ground_first: GroundFirstExtra = field(default_factory=GroundFirstExtra)
     person_evidence: PersonEvidenceExtra = field(default_factory=PersonEvidenceExtra)
+    short_schedule: ShortScheduleExtra = field(default_factory=ShortScheduleExtra)
 
 
 @dataclass

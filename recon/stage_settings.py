@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from recon.errors import ReconError
 from recon.extras.ground_support import GroundSettings
 from recon.optimize.humans import HumanStageSettings
 from recon.optimize.joint import JointStageSettings
@@ -111,9 +112,22 @@ def human_settings(cfg) -> HumanStageSettings:
         terms.add("scale_person")
         extra["person_scale_weight"] = float(ex.human_scale_prior.weight)
     loss = LossSettings(terms=frozenset(terms), **_loss_base(cfg), **extra)
-    return HumanStageSettings(iterations=int(h.iterations), lr=float(h.lr),
-                              optimise=tuple(h.optimise), loss=loss,
-                              log_every=int(cfg.tracker.log_every))
+    iterations, lr = _schedule(cfg, h)
+    return HumanStageSettings(iterations=iterations, lr=lr, optimise=tuple(h.optimise),
+                              loss=loss, log_every=int(cfg.tracker.log_every))
+
+
+def _schedule(cfg, stage) -> tuple[int, float]:
+    """A stage's Adam steps and learning rate: its own, or scaled by ours' short_schedule
+    (``factor`` times the steps, at the rate divided by ``factor``; at least one step)."""
+    iterations, lr = int(stage.iterations), float(stage.lr)
+    if _on(cfg, "short_schedule") and iterations > 0:
+        factor = float(cfg.method.extras.short_schedule.factor)
+        if not 0.0 < factor <= 1.0:
+            raise ReconError(f"method.extras.short_schedule.factor: {factor}; expected a "
+                             "fraction of the steps in (0, 1]")
+        iterations, lr = max(1, round(iterations * factor)), lr / factor
+    return iterations, lr
 
 
 def joint_settings(cfg) -> JointStageSettings:
@@ -166,6 +180,7 @@ def joint_settings(cfg) -> JointStageSettings:
         oo = ex.occluder_order
         steps.update(occluder_order=True, occluder_margin=float(oo.margin),
                      occluder_quantile=float(oo.quantile))
-    return JointStageSettings(iterations=int(j.iterations), lr=float(j.lr),
+    iterations, lr = _schedule(cfg, j)
+    return JointStageSettings(iterations=iterations, lr=lr,
                               optimise_humans=tuple(j.optimise_humans), loss=loss,
                               log_every=int(cfg.tracker.log_every), **steps)

@@ -188,6 +188,24 @@ def test_person_evidence_drops_only_the_papers_person_pull_from_both_stages():
     assert "h_interaction" in _settings(["method=paper"]).humans.loss.terms
 
 
+def test_short_schedule_halves_the_steps_and_doubles_the_rate_of_both_stages():
+    """Ours: 200 steps at 2e-3 in the human and joint stages; its ablation and the paper keep
+    PHOSA's 400 at 1e-3; the object search's own schedule is untouched; a stage's own step
+    count scales with it (a smoke run's 3 steps become 2)."""
+    assert "short_schedule" in EXTRAS
+    ours, back, paper = (_settings(), _settings(["ablation=no_short_schedule"]),
+                         _settings(["method=paper"]))
+    for stage in ("humans", "joint"):
+        assert (getattr(ours, stage).iterations, getattr(ours, stage).lr) == (200, 2e-3)
+        for other in (back, paper):
+            assert (getattr(other, stage).iterations, getattr(other, stage).lr) == (400, 1e-3)
+    assert ours.objects == back.objects
+    quick = _settings(["method.joint.iterations=3", "method.humans.iterations=0"])
+    assert (quick.joint.iterations, quick.humans.iterations) == (2, 0)
+    with pytest.raises(ReconError, match="short_schedule.factor"):
+        _settings(["method.extras.short_schedule.factor=2"])
+
+
 def test_the_ground_plane_is_off_in_ours_until_switched_on():
     assert "ground_plane" in OPTIONAL_EXTRAS and "ground_plane" not in EXTRAS
     assert not compose_config().method.extras.ground_plane.enabled

@@ -42,6 +42,8 @@
 #   (collision, depth order, the ground): the paper's centroid pull h_interaction is dropped;
 # - proxy_depth (off; recon.optimize.joint_loss): the depth-order term renders people's
 #   collision proxies instead of their full meshes (a faster render, the same bodies);
+# - short_schedule (recon.stage_settings): the human and joint stages take 200 Adam steps at
+#   lr 2e-3 instead of PHOSA's 400 at 1e-3 (the same path length in half the steps);
 # - contact_evidence (recon.extras.contact_evidence): person-object part contacts decided once
 #   from 2D part boxes, masks and the occluder subsets; a pseudo-Huber part-to-part loss on
 #   them replaces PHOSA's centroid terms (inter, inter_part).
@@ -160,6 +162,15 @@ extras:
     # 0.467 m), mean 0.293 -> 0.302 m, one person pair colliding (E_H-col 0 -> 7.1 %),
     # objects 0.504 -> 0.497 m. Try it with method.extras.proxy_depth.enabled=true
     enabled: false
+  short_schedule:
+    # synth-v3 tune, 12 scenes (recon-run -m method=ours data.split=tune, then
+    # method.joint.iterations / lr and method.humans.iterations / lr overrides): PHOSA's 400
+    # steps at lr 1e-3 gave people 0.252 / 0.267 m (mean / median), objects 0.507 / 0.372 m,
+    # PCDR 78.4 %, E_HO-depth 8.3 %; 200 at 2e-3 0.250 / 0.266, 0.502 / 0.375, 78.4, 9.2; 100
+    # at 4e-3 0.250 / 0.270, 0.498 / 0.384, 82.6, 9.0 (objects' median 1.2 cm worse). Float
+    # rounding alone moves a scene's people by up to 0.8 cm and objects by 0.2 cm.
+    enabled: true
+    factor: 0.5  # of each stage's steps (PHOSA's 400), at its lr (1e-3) / factor
   contact_evidence:
     enabled: true
     weight: 100.0
