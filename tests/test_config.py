@@ -189,21 +189,21 @@ def test_person_evidence_drops_only_the_papers_person_pull_from_both_stages():
 
 
 def test_short_schedule_halves_the_steps_and_doubles_the_rate_of_both_stages():
-    """Ours: 200 steps at 2e-3 in the human and joint stages; its ablation and the paper keep
-    PHOSA's 400 at 1e-3; the object search's own schedule is untouched; a stage's own step
-    count scales with it (a smoke run's 3 steps become 2)."""
-    assert "short_schedule" in EXTRAS
-    ours, back, paper = (_settings(), _settings(["ablation=no_short_schedule"]),
-                         _settings(["method=paper"]))
+    """Ours' optional short_schedule: 200 steps at 2e-3 in the human and joint stages where
+    ours and the paper take PHOSA's 400 at 1e-3; the object search's own schedule is
+    untouched; a stage's own step count scales with it (a smoke run's 3 steps become 2)."""
+    assert "short_schedule" in OPTIONAL_EXTRAS and "short_schedule" not in EXTRAS
+    on = ["method.extras.short_schedule.enabled=true"]
+    short, ours, paper = _settings(on), _settings(), _settings(["method=paper"])
     for stage in ("humans", "joint"):
-        assert (getattr(ours, stage).iterations, getattr(ours, stage).lr) == (200, 2e-3)
-        for other in (back, paper):
+        assert (getattr(short, stage).iterations, getattr(short, stage).lr) == (200, 2e-3)
+        for other in (ours, paper):
             assert (getattr(other, stage).iterations, getattr(other, stage).lr) == (400, 1e-3)
-    assert ours.objects == back.objects
-    quick = _settings(["method.joint.iterations=3", "method.humans.iterations=0"])
+    assert short.objects == ours.objects
+    quick = _settings([*on, "method.joint.iterations=3", "method.humans.iterations=0"])
     assert (quick.joint.iterations, quick.humans.iterations) == (2, 0)
     with pytest.raises(ReconError, match="short_schedule.factor"):
-        _settings(["method.extras.short_schedule.factor=2"])
+        _settings([*on, "method.extras.short_schedule.factor=2"])
 
 
 def test_the_ground_plane_is_off_in_ours_until_switched_on():

@@ -42,8 +42,8 @@
 #   (collision, depth order, the ground): the paper's centroid pull h_interaction is dropped;
 # - proxy_depth (off; recon.optimize.joint_loss): the depth-order term renders people's
 #   collision proxies instead of their full meshes (a faster render, the same bodies);
-# - short_schedule (recon.stage_settings): the human and joint stages take 200 Adam steps at
-#   lr 2e-3 instead of PHOSA's 400 at 1e-3 (the same path length in half the steps);
+# - short_schedule (off; recon.stage_settings): the human and joint stages take half PHOSA's
+#   Adam steps at twice its rate (the same path length in half the steps);
 # - contact_evidence (recon.extras.contact_evidence): person-object part contacts decided once
 #   from 2D part boxes, masks and the occluder subsets; a pseudo-Huber part-to-part loss on
 #   them replaces PHOSA's centroid terms (inter, inter_part).
@@ -168,8 +168,13 @@ extras:
     # steps at lr 1e-3 gave people 0.252 / 0.267 m (mean / median), objects 0.507 / 0.372 m,
     # PCDR 78.4 %, E_HO-depth 8.3 %; 200 at 2e-3 0.250 / 0.266, 0.502 / 0.375, 78.4, 9.2; 100
     # at 4e-3 0.250 / 0.270, 0.498 / 0.384, 82.6, 9.0 (objects' median 1.2 cm worse). Float
-    # rounding alone moves a scene's people by up to 0.8 cm and objects by 0.2 cm.
-    enabled: true
+    # rounding alone moves a scene's people by up to 0.8 cm and objects by 0.2 cm. Off: held
+    # out (synth-v3 test, 24 scenes) at 0.5 people stayed (0.324 / 0.286 -> 0.327 / 0.284 m)
+    # but person-object depth order did not: PCDR 62.9 -> 55.4 %, E_HO-depth 25.0 -> 37.1 %
+    # (002_mixed, 013_ho, 014_mixed, 017_ho, 018_mixed; 018_mixed's objects 0.211 -> 0.523 m),
+    # objects 0.737 / 0.310 -> 0.750 / 0.316 m, at 2.4x less time in the joint stage. Try it
+    # with method.extras.short_schedule.enabled=true
+    enabled: false
     factor: 0.5  # of each stage's steps (PHOSA's 400), at its lr (1e-3) / factor
   contact_evidence:
     enabled: true
