@@ -470,3 +470,35 @@ def test_human_stage_stops_exactly_when_nothing_can_move(monkeypatch):
     record = optimise_humans(people, grids_for_people(people, None), CAM,
                              dataclasses.replace(_ours().humans, iterations=5, lr=0.02))
     assert "at_rest" not in record.meta and len(record.history["total"]) == 5
+
+
+def test_the_human_stage_batches_the_rotations_of_the_same_poses():
+    """people_poses turns every person in one call: the same R, T, s as person_pose, and
+    the same gradient on each person's rotation residual."""
+    from recon.optimize.humans import people_poses
+    from recon.optimize.joint_loss import person_pose
+    from recon.optimize.state import Person
+
+    gen = torch.Generator().manual_seed(3)
+    people = []
+    for k in range(3):
+        R0 = roma.rotvec_to_rotmat(torch.randn(3, generator=gen))
+        p = Person(id=f"h{k}", body_full=torch.randn(20, 3, generator=gen),
+                   body_proxy=torch.randn(8, 3, generator=gen),
+                   faces=torch.zeros(0, 3, dtype=torch.int64),
+                   proxy_faces=torch.zeros(0, 3, dtype=torch.int64), R0=R0,
+                   t0=torch.randn(3, generator=gen), mask=None)
+        p.omega = (0.5 * torch.randn(3, generator=gen)).requires_grad_(True)
+        p.dt = (0.1 * torch.randn(3, generator=gen)).requires_grad_(True)
+        p.log_s = torch.tensor(0.05 * (k - 1), requires_grad=True)
+        people.append(p)
+    grads = []
+    for poses in (people_poses(people), [person_pose(p) for p in people]):
+        loss = sum((q.place(p.body_proxy) ** 2).sum() for p, q in zip(people, poses))
+        grads.append(torch.autograd.grad(loss, [p.omega for p in people]))
+        for p, q in zip(people, poses):
+            R, T, s = p.similarity()
+            assert torch.allclose(q.R, R, atol=1e-6) and torch.allclose(q.T, T, atol=1e-6)
+            assert torch.allclose(q.s, s)
+    for a, b in zip(*grads):
+        assert torch.allclose(a, b, rtol=1e-5, atol=1e-6) and bool(a.abs().sum() > 0)

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import roma
 import torch
 
 from recon.optimize.common import (
@@ -27,7 +28,7 @@ from recon.optimize.common import (
     record_iteration,
 )
 from recon.optimize.joint import weighted_sum
-from recon.optimize.joint_loss import JointEvidence, LossSettings, joint_loss, person_pose
+from recon.optimize.joint_loss import JointEvidence, LossSettings, Pose, joint_loss
 from recon.optimize.state import Person
 from recon.scene import Camera
 
@@ -53,6 +54,17 @@ def parameters(people: list[Person], optimise: tuple[str, ...]) -> list[torch.Te
     return params
 
 
+def people_poses(people: list[Person]) -> list:
+    """Every person's pose (``person_pose``), their rotations turned in one batched call."""
+    omegas = torch.stack([p.omega for p in people])
+    turns = roma.rotvec_to_rotmat(omegas)  # (N, 3, 3), as Person.rotation's per person
+    poses = []
+    for p, turn in zip(people, turns, strict=True):
+        s = torch.exp(p.log_s)
+        poses.append(Pose(turn @ p.R0, s * (p.t0 + p.dt), s))
+    return poses
+
+
 def optimise_humans(people: list[Person], grids, camera: Camera, settings: HumanStageSettings,
                     callback: IterationCallback | None = None) -> StageRecord:
     """Run stage 1 in place on ``people``; returns the loss history."""
@@ -61,11 +73,13 @@ def optimise_humans(people: list[Person], grids, camera: Camera, settings: Human
         return record
     ev = JointEvidence(people, [], grids, [], camera, settings.loss, people[0].t0.device)
     params = parameters(people, settings.optimise)
-    optimiser = torch.optim.Adam(params, lr=settings.lr)
+    # foreach: one multi-tensor update for the people's many small parameters (the same
+    # update as the per-tensor loop)
+    optimiser = torch.optim.Adam(params, lr=settings.lr, foreach=True)
     with Timer() as timer:
         for it in range(settings.iterations):
             optimiser.zero_grad(set_to_none=True)
-            terms = joint_loss(ev, [person_pose(p) for p in people], [])
+            terms = joint_loss(ev, people_poses(people), [])
             total = weighted_sum(terms, stage="humans")
             total.backward()
             optimiser.step()

@@ -124,7 +124,7 @@ def optimise_joint(people: list[Person], objects: list[ObjectFit], person_grids,
                 lambda: joint_loss(ev, *state_poses()), settings.depth_search,
                 settings.depth_search_range)
         params = _Parameters(people, objects, settings.optimise_humans, device)
-        optimiser = torch.optim.Adam(params.tensors, lr=settings.lr)
+        optimiser = torch.optim.Adam(params.tensors, lr=settings.lr, foreach=True)
         for it in range(settings.iterations):
             optimiser.zero_grad(set_to_none=True)
             terms = joint_loss(ev, *params.poses())
