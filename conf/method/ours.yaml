@@ -172,7 +172,7 @@ extras:
     # out (synth-v3 test, 24 scenes) at 0.5 people stayed (0.324 / 0.286 -> 0.327 / 0.284 m)
     # but person-object depth order did not: PCDR 62.9 -> 55.4 %, E_HO-depth 25.0 -> 37.1 %
     # (002_mixed, 013_ho, 014_mixed, 017_ho, 018_mixed; 018_mixed's objects 0.211 -> 0.523 m),
-    # objects 0.737 / 0.310 -> 0.750 / 0.316 m, at 2.4x less time in the joint stage. Try it
+    # objects 0.737 / 0.310 -> 0.750 / 0.316 m; joint stage 7.1 -> 3.6 s per scene median. Try it
     # with method.extras.short_schedule.enabled=true
     enabled: false
     factor: 0.5  # of each stage's steps (PHOSA's 400), at its lr (1e-3) / factor
