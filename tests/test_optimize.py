@@ -494,11 +494,11 @@ def test_the_human_stage_batches_the_rotations_of_the_same_poses():
         people.append(p)
     grads = []
     for poses in (people_poses(people), [person_pose(p) for p in people]):
-        loss = sum((q.place(p.body_proxy) ** 2).sum() for p, q in zip(people, poses))
+        loss = sum((q.place(p.body_proxy) ** 2).sum() for p, q in zip(people, poses, strict=True))
         grads.append(torch.autograd.grad(loss, [p.omega for p in people]))
-        for p, q in zip(people, poses):
+        for p, q in zip(people, poses, strict=True):
             R, T, s = p.similarity()
             assert torch.allclose(q.R, R, atol=1e-6) and torch.allclose(q.T, T, atol=1e-6)
             assert torch.allclose(q.s, s)
-    for a, b in zip(*grads):
+    for a, b in zip(*grads, strict=True):
         assert torch.allclose(a, b, rtol=1e-5, atol=1e-6) and bool(a.abs().sum() > 0)

@@ -12,6 +12,7 @@ import yaml
 
 from eval.aggregate import load_sweep
 from eval.report import ReportOptions, write_report
+from eval.report import main as report_main
 from eval.report.robust import ROBUST_COLUMNS, column_summaries
 from eval.report.scene_sets import scene_groups
 from eval.report.stats import paired_rate_difference, pooled_rate, summarise_median
@@ -195,3 +196,17 @@ def test_per_scene_table_says_where_ours_loses(report):
                   "objects: paper"]
     assert s2[4:] == ["**0.350**", "9.500", "0.700", "–"]
     assert s4 == ["s4", "0.200", "–", "–", "0.500", "–", "–", "–"]  # only ours has s4
+
+
+def test_the_per_scene_tie_is_the_reports_option(sweep_dir, tmp_path):
+    """recon-report --tie 0.1: differences up to 10 cm tie (ours - paper, people: 0, -0.4,
+    -0.1; objects: 0.05, 0.05, -9.15), and ours loses to nobody on s0 any more."""
+    out = tmp_path / "report.md"
+    assert report_main([str(sweep_dir), "-o", str(out), "--pictures", "0", "--tie", "0.1"]) == 0
+    part = section(out.read_text(), "## Per scene: where ours wins and loses")
+    assert "people: ours better / tied / worse (10 cm ties) against paper / full / τ=0: " \
+           "1 / 2 / 0" in part
+    assert "objects: ours better / tied / worse (10 cm ties) against paper / full / τ=0: " \
+           "1 / 2 / 0" in part
+    assert cells(part, "s0")[-1] == "–"
+    assert report_main([str(sweep_dir), "-o", str(out), "--tie", "-1"]) == 2

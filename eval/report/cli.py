@@ -24,8 +24,9 @@ def build_parser() -> argparse.ArgumentParser:
         description="Write a markdown report of a sweep (or one job folder): what was run, "
                     "Table 1 (metrics per method, paired over common scenes, and per scene kind), "
                     "Table 1b (medians, catastrophe rates), objects per category, per scene "
-                    "where ours wins and loses, Table 2 (ours against each baseline), Table 3 (ablations against full, "
-                    "paper and extra blocks), with automatic proxy-judge forced choices, a τ "
+                    "where ours wins and loses, Table 2 (ours against each baseline), Table 3 "
+                    "(ablations against full, paper and extra blocks), with automatic "
+                    "proxy-judge forced choices, a τ "
                     "plot, loss curves, a gallery of the worst scenes, timings (cache hits "
                     "marked) and failed jobs.")
     parser.add_argument("sweep", help="sweep folder (multirun/<name>) or one job folder")
@@ -43,6 +44,10 @@ def build_parser() -> argparse.ArgumentParser:
                              "(repeatable)")
     parser.add_argument("--seed", type=int, default=0,
                         help="seed of the proxy-judge trials' side assignment (default 0)")
+    parser.add_argument("--tie", type=float, default=0.01, metavar="M",
+                        help="per-scene centroid differences up to M metres count as ties in "
+                             "the per-scene tallies (default 0.01; set it to the method's own "
+                             "noise: what a re-run at float-rounding level moves a scene by)")
     return parser
 
 
@@ -52,9 +57,13 @@ def main(argv: list[str] | None = None) -> int:
         print("recon-report: error: --pictures must be >= 0 and --picture-size >= 8 "
               f"(got {args.pictures}, {args.picture_size})", file=sys.stderr)
         return 2
+    if not args.tie >= 0:
+        print(f"recon-report: error: --tie must be a distance >= 0 in metres (got {args.tie})",
+              file=sys.stderr)
+        return 2
     shown = sys.argv[1:] if argv is None else argv
     options = ReportOptions(args.pictures, args.picture_size, args.judge, args.seed,
-                            tuple(args.study), shlex.join(["recon-report", *shown]))
+                            tuple(args.study), shlex.join(["recon-report", *shown]), args.tie)
     try:
         report = write_report(args.sweep, args.output, options)
     except ReconError as err:

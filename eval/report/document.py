@@ -31,6 +31,7 @@ class ReportOptions:
     seed: int = 0  # side assignment of the proxy-judge trials
     studies: tuple[str, ...] = ()  # study folders whose people's answers go into Table 2
     command: str | None = None  # the recon-report command line, listed with the run commands
+    tie: float = 0.01  # per-scene centroid differences up to this (m) are ties
 
 
 @dataclass(frozen=True)
@@ -257,7 +258,7 @@ def write_report(sweep_path: str | Path, output: str | Path | None = None,
              "## Objects by category\n\n" + robust.category_section(rows),
              *([] if photo or not per_scene.has_ground_truth(rows) else
                ["## Per scene: where ours wins and loses\n\n"
-                + per_scene.per_scene_section(rows)]),
+                + per_scene.per_scene_section(rows, options.tie)]),
              by_kind,
              _versus_section(rows, folder, options, files),
              _ablation_section(rows, folder, options, files),

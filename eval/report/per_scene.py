@@ -2,9 +2,11 @@
 
 For every scene with ground truth, the people's and the objects' centroid errors (m; the mean
 over the scene's instances) of each compared job (Table 1's rows), the best of each scene in
-bold, and for ``ours`` the baselines it loses to by more than ``TIE_M`` on that scene. Above
-the table, per baseline, the scenes ours is better / tied / worse on. A mean over scenes can
-hide where a method fails; this table cannot.
+bold, and for ``ours`` the baselines it loses to by more than the tie (``TIE_M`` unless the
+report is given another: ``recon-report --tie``) on that scene. Above the table, per baseline,
+the scenes ours is better / tied / worse on. A mean over scenes can hide where a method
+fails; this table cannot. A tie below a method's own noise (what a re-run at float-rounding
+level moves a scene by) counts noise as wins and losses.
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ import numpy as np
 from eval.aggregate import Job, SweepTable
 from eval.report.tables import compared_jobs, row_labels
 
-TIE_M = 0.01  # differences up to 1 cm are ties
+TIE_M = 0.01  # default: differences up to 1 cm are ties
 METRICS = (("trans_err_H_m", "people"), ("trans_err_O_m", "objects"))
 
 
@@ -27,13 +29,18 @@ def _values(sweep: SweepTable, job: Job, metric: str) -> dict[str, float]:
             if v is not None and np.isfinite(v)}
 
 
-def _tally(ours: dict[str, float], other: dict[str, float]) -> tuple[int, int, int]:
+def _tally(ours: dict[str, float], other: dict[str, float], tie: float = TIE_M
+           ) -> tuple[int, int, int]:
     d = [ours[s] - other[s] for s in ours if s in other]
-    return (sum(x < -TIE_M for x in d), sum(abs(x) <= TIE_M for x in d),
-            sum(x > TIE_M for x in d))
+    return (sum(x < -tie for x in d), sum(abs(x) <= tie for x in d), sum(x > tie for x in d))
 
 
-def per_scene_section(sweep: SweepTable) -> str:
+def tie_label(tie: float) -> str:
+    """'1 cm' for 0.01 m."""
+    return f"{100 * tie:g} cm"
+
+
+def per_scene_section(sweep: SweepTable, tie: float = TIE_M) -> str:
     jobs = compared_jobs(sweep)
     labels = row_labels(jobs)
     values = {(j.name, m): _values(sweep, j, m) for j in jobs for m, _ in METRICS}
@@ -49,11 +56,12 @@ def per_scene_section(sweep: SweepTable) -> str:
             for j in jobs:
                 if j is o:
                     continue
-                better, tied, worse = _tally(values[(o.name, m)], values[(j.name, m)])
+                better, tied, worse = _tally(values[(o.name, m)], values[(j.name, m)], tie)
                 if better + tied + worse:
                     parts.append(f"{labels[j.name]}: {better} / {tied} / {worse}")
             if parts:
-                lines.append(f"- {noun}: ours better / tied / worse (1 cm ties) against "
+                lines.append(f"- {noun}: ours better / tied / worse ({tie_label(tie)} ties) "
+                             "against "
                              + "; ".join(parts))
         lines.append("")
     head = [f"{labels[j.name]} {noun} m" for _, noun in METRICS for j in jobs]
@@ -75,7 +83,7 @@ def per_scene_section(sweep: SweepTable) -> str:
                 mine = row[ours[0].name]
                 beaten = [labels[j.name].split(" / ")[0] for j in jobs
                           if j is not ours[0] and row[j.name] is not None
-                          and row[j.name] < mine - TIE_M]
+                          and row[j.name] < mine - tie]
                 if beaten:
                     losses.append(f"{noun}: {', '.join(beaten)}")
         tail = (" | " + ("; ".join(losses) or "–")) if len(ours) == 1 else ""
