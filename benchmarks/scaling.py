@@ -205,7 +205,7 @@ def plot(rows: list[dict], path: Path) -> None:
             ax.plot(people, [r.get(f"{stage}_s", 0.0) for r in items], "--.", label=stage)
         ax.set_xlabel("people")
         ax.set_ylabel("seconds")
-        ax.set_title(f"{objects} objects")
+        ax.set_title(f"{objects} object" + ("" if objects == 1 else "s"))
         ax.grid(alpha=0.3)
     axes[0][0].legend(fontsize=8)
     fig.tight_layout()
