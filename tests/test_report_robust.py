@@ -164,7 +164,7 @@ def test_table1_groups_by_scene_set_and_names_the_merged_jobs(report):
 
 
 def test_table2_gives_the_median_difference_and_the_catastrophe_difference(report):
-    part = section(report, "## Table 2")
+    part = section(report, "## Table 2").split("E-metrics, paired", 1)[0]
     row = cells(part, "paper")
     # ours - paper on s0..s2: objects 0.05, 0.05, -9.15 -> mean -3.02, median +0.05
     # columns 10-15: people mean, objects mean, people median, people catastrophes,

@@ -118,7 +118,7 @@ def test_one_block_per_scene_kind_paired_within_it(report):
 
 def test_table2_judges_ours_against_each_baseline_on_ground_truth_errors(report):
     _, folder, text = report
-    part = section(text, "## Table 2")
+    part = section(text, "## Table 2").split("E-metrics, paired", 1)[0]
     ours = metrics(full_job(folder, "ours"))
     for baseline in ("independent", "phosa"):
         cells = table_row(part, baseline)
@@ -141,7 +141,7 @@ def test_table2_judges_ours_against_each_baseline_on_ground_truth_errors(report)
         n = wins + ties + losses
         assert n > 0 and cells[8] == f"{n} ({wins}/{ties}/{losses})"
         assert cells[6] == f"{100 * (wins + ties / 2) / n:.1f}"
-    assert "No user study given" in part
+    assert "No user study given" in section(text, "## Table 2")
 
 
 def test_gallery_shows_the_worst_scene_per_headline_metric(report):
@@ -186,3 +186,28 @@ def test_the_ablation_is_in_the_paper_block(report):
     part = section(text, "## Table 3")
     paper = part.split("### Table 3a")[1].split("### Table 3b")[0]
     assert "| ours | 0 | no_depth |" in paper and "proxy:ground-truth" in paper
+
+
+def test_table2_gives_the_e_metrics_as_paired_differences(report):
+    """Below Table 2: ours − baseline per scene for each E-metric, its mean (the naive paired
+    mean over the scenes where both have a value) and the count."""
+    _, folder, text = report
+    part = section(text, "## Table 2").split("E-metrics, paired", 1)[1]
+    ours = metrics(full_job(folder, "ours"))
+    checked = 0
+    for baseline in ("independent", "phosa"):
+        cells = table_row(part, baseline)
+        theirs = metrics(full_job(folder, baseline))
+        for k, m in enumerate(("E_H-col", "E_H-depth", "E_HO-col", "E_HO-depth")):
+            d = [ours[s][m] - theirs[s][m] for s in ours if s in theirs
+                 and math.isfinite(ours[s].get(m, math.nan))
+                 and math.isfinite(theirs[s].get(m, math.nan))]
+            cell = cells[2 + k]
+            if not d:
+                assert cell == "n/a"
+                continue
+            mean = float(cell.split(" ")[0])
+            assert mean == pytest.approx(sum(d) / len(d), rel=5e-3, abs=5e-3), (baseline, m)
+            assert cell.endswith(f"(n={len(d)})")
+            checked += 1
+    assert checked >= 2

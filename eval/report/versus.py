@@ -14,6 +14,7 @@ from pathlib import Path
 
 from eval.aggregate import Job, SweepTable
 from eval.forced_choice import Comparison, Response, markdown_table, tally
+from eval.metrics import E_METRICS
 from eval.report.ablation import delta_cell
 from eval.report.deltas import ROBUST_DELTAS, Delta, paired_delta, scenes_note
 from eval.report.judge import check_basis, delta_values, judge_note, judge_pair, judged_cells
@@ -41,6 +42,7 @@ class VersusRow:
     skipped: tuple[str, ...]
     robust: dict[str, Summary] = field(default_factory=dict)  # Delta title -> ours − baseline
     scenes: str = ""  # empty when both ran the same scenes (deltas.scenes_note)
+    e_deltas: dict[str, Summary] = field(default_factory=dict)  # E-metric -> ours − baseline
 
 
 def versus_rows(sweep: SweepTable, basis: str, seed: int) -> tuple[list[VersusRow], list[str]]:
@@ -64,9 +66,10 @@ def versus_rows(sweep: SweepTable, basis: str, seed: int) -> tuple[list[VersusRo
             judged = judge_pair(sweep, ours[0], job, OURS, name, f"versus:tau={tau}", basis, rng)
             deltas = {m: summarise(-delta_values(sweep, ours[0], job, m)) for m in DELTA_METRICS}
             robust = {d.title: paired_delta(sweep, job, ours[0], d) for d in VERSUS_DELTAS}
+            e_deltas = {m: summarise(-delta_values(sweep, ours[0], job, m)) for m in E_METRICS}
             rows.append(VersusRow(tau, job_seed, name, ours[0].name, job.name, deltas,
                                   judged.comparisons, judged.responses, judged.skipped, robust,
-                                  scenes_note(sweep, job, ours[0])))
+                                  scenes_note(sweep, job, ours[0]), e_deltas))
     return rows, notes
 
 
@@ -99,6 +102,23 @@ def versus_table(rows: list[VersusRow], basis: str, seed: int) -> str:
               "(Table 1b), in percentage points. *scenes*: `same` when both ran the same "
               "scenes, else `k common of ours' / the baseline's`.", "",
               judge_note(OURS, seed, basis, skipped)]
+    return "\n".join(lines) + "\n" + e_metric_table(rows)
+
+
+def e_metric_table(rows: list[VersusRow]) -> str:
+    """The E-metrics as paired differences (ours − baseline, per scene where both have a
+    value): on photos, without ground truth, what says whether ours is lower beyond noise."""
+    if not any(r.e_deltas for r in rows):
+        return ""
+    lines = ["", f"E-metrics, paired: Δ = {OURS} − baseline per scene, mean [percentile "
+             "bootstrap 95 % interval] (n scenes with both); negative = ours lower.", "",
+             "| baseline | τ | " + " | ".join(f"Δ {m} (%)" for m in E_METRICS) + " |",
+             "|---|---:|" + "---:|" * len(E_METRICS)]
+    for r in rows:
+        tau = NOT_AVAILABLE if r.tau is None else f"{r.tau:g}"
+        cells = " | ".join(delta_cell(r.e_deltas[m]) if m in r.e_deltas else NOT_AVAILABLE
+                           for m in E_METRICS)
+        lines.append(f"| {r.baseline} | {tau} | {cells} |")
     return "\n".join(lines) + "\n"
 
 
