@@ -339,7 +339,8 @@ def ground_first(people: list[Person], objects: list[ObjectFit], camera, setting
         if decision is not None and people and objects:
             K = torch.as_tensor(camera.K, dtype=torch.float32, device=people[0].t0.device)
             supported = supported_people(decide_contacts(people, objects, K, *decision))
-        rec = place_on_ground(people, [], camera, settings.ground_first, supported)
+        placed_objects = objects if settings.ground_first.objects else []
+        rec = place_on_ground(people, placed_objects, camera, settings.ground_first, supported)
         for p in people:  # the plane is evidence: the scale prior now holds people there
             if p.id in rec.moved:
                 p.scale_ref = float(torch.exp(p.log_s))

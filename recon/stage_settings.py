@@ -44,7 +44,8 @@ def stage_settings(cfg) -> StageSettings:
     ground_first = None
     if _on(cfg, "ground_first"):
         g = m.extras.ground_first
-        ground_first = GroundSettings(float(g.people_sigma), 1.0, float(g.gate), objects=False)
+        ground_first = GroundSettings(float(g.people_sigma), float(g.object_sigma),
+                                      float(g.gate), objects=bool(g.objects))
     return StageSettings(humans_on, humans, objects,
                          bool(m.objects.occluder_subsets), bool(m.joint.enabled), joint,
                          occlusion, str(cfg.data.detector), ground_first)

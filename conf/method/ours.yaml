@@ -150,6 +150,8 @@ extras:
     enabled: true
     people_sigma: 0.06  # the regressor's depth error (synth-v2's calibration: ~6 %)
     gate: 3.0
+    objects: false  # resting objects slid onto the plane too
+    object_sigma: 0.2  # a silhouette-fitted object's depth uncertainty: its size spread
   person_evidence:
     # synth-v3 tune, 12 scenes, with ground_first: people 0.279 / 0.285 -> 0.252 / 0.265 m
     # (mean / median), E_H-depth 22.8 -> 3.1 %, PCDR 79.3 -> 77.6 % (people pairs the paper's
