@@ -281,8 +281,8 @@ class GroundFirstExtra:
     enabled: bool = False
     people_sigma: float = MISSING  # a regressed person's relative depth uncertainty
     gate: float = MISSING  # inlier test after the robust fit, standard deviations
-    # resting objects (wheels, a bench's legs, a board) join the fit and are slid onto the
-    # plane too, by their share of the residual under object_sigma
+    # resting objects (wheels, a bench's legs, a board) are slid onto the people's plane too
+    # (they do not join its fit), by their share of the residual under object_sigma
     objects: bool = False
     object_sigma: float = 0.2  # a silhouette-fitted object's: its category's real size spread
 

@@ -44,8 +44,10 @@ def stage_settings(cfg) -> StageSettings:
     ground_first = None
     if _on(cfg, "ground_first"):
         g = m.extras.ground_first
+        # objects (when on) are placed on the people's plane, not fitted with them
         ground_first = GroundSettings(float(g.people_sigma), float(g.object_sigma),
-                                      float(g.gate), objects=bool(g.objects))
+                                      float(g.gate), objects=bool(g.objects),
+                                      objects_in_fit=False)
     return StageSettings(humans_on, humans, objects,
                          bool(m.objects.occluder_subsets), bool(m.joint.enabled), joint,
                          occlusion, str(cfg.data.detector), ground_first)

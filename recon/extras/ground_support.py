@@ -37,7 +37,7 @@ import numpy as np
 import torch
 from torch import Tensor
 
-from recon.extras.ground_plane import Plane, fit_ground_plane
+from recon.extras.ground_plane import Plane, fit_ground_plane, log_residuals
 from recon.optimize.state import ObjectFit, Person
 from recon.scene import Camera, mask_bbox
 
@@ -69,7 +69,10 @@ class GroundSettings:
     people_sigma: float  # relative depth uncertainty of a regressed person
     object_sigma: float  # ... of a silhouette-fitted object
     gate: float  # inlier test, standard deviations
-    objects: bool = True  # resting objects join the fit and are placed
+    objects: bool = True  # resting objects are placed
+    # resting objects also join the plane's fit (False: placed on the people's plane, which
+    # they then cannot tilt or shift)
+    objects_in_fit: bool = True
 
 
 @dataclass
@@ -195,22 +198,37 @@ def place_on_ground(people: list[Person], objects: list[ObjectFit], camera: Came
                 cand.append(s)
                 ups.append(up)
         fit = _fit(cand, ups, st) if cand else None
+        placed_only: list[Support] = []  # objects placed on the people's plane, not fitted
         if st.objects:
             normal = fit.plane.normal if fit is not None else None
             for k, o in enumerate(objects):
                 s, why = object_support(k, o, camera, st, normal)
                 rec.decisions[o.id] = why
                 if s is not None:
-                    cand.append(s)
+                    (cand if st.objects_in_fit or fit is None else placed_only).append(s)
             if cand and (fit is None or any(s.kind == "object" for s in cand)):
                 fit = _fit(cand, ups, st)
         if fit is None:
             return rec
         rec.plane = fit.plane
+        residuals, inliers, spreads = fit.residuals, fit.inliers, fit.spread
+        if placed_only:
+            # the people's plane, its spread taken as the mean over its inlier people's rays
+            pts = torch.stack([s.point for s in placed_only]).double()
+            extra = log_residuals(pts, fit.plane.normal.double(),
+                                  torch.tensor(math.log(fit.plane.height), dtype=torch.float64))
+            inl = fit.inliers if bool(fit.inliers.any()) else torch.ones_like(fit.inliers)
+            spread = fit.spread[inl].double().mean().expand(len(placed_only))
+            sig = torch.tensor([s.sigma for s in placed_only], dtype=torch.float64)
+            ok = extra.abs() <= st.gate * torch.sqrt(sig ** 2 + spread ** 2)
+            cand = cand + placed_only
+            residuals = torch.cat([residuals.double(), extra])
+            inliers = torch.cat([inliers, ok])
+            spreads = torch.cat([spreads.double(), spread])
         for n, s in enumerate(cand):
             inst = people[s.index] if s.kind == "human" else objects[s.index]
-            r, spread = float(fit.residuals[n]), float(fit.spread[n])
-            if not bool(fit.inliers[n]) or not math.isfinite(r):
+            r, spread = float(residuals[n]), float(spreads[n])
+            if not bool(inliers[n]) or not math.isfinite(r):
                 rec.decisions[inst.id] += f"; off the plane (residual {r:+.3f})"
                 continue
             now = math.log(float(fit.plane.ray_factors(s.current[None].double())[0]))
