@@ -150,7 +150,12 @@ extras:
     enabled: true
     people_sigma: 0.06  # the regressor's depth error (synth-v2's calibration: ~6 %)
     gate: 3.0
-    objects: false  # resting objects slid onto the plane too
+    # off: synth-v3 tune, 12 scenes (method.extras.ground_first.objects=false,true): 3
+    # objects judged resting moved; objects 0.507 / 0.372 -> 0.444 / 0.372 m (007_occluded
+    # 1.273 -> 0.301, 009_ho 0.109 -> 0.099, but 002_mixed's upturned board 0.097 -> 0.515 and
+    # its people 0.283 -> 0.368), people 0.252 / 0.267 -> 0.251 / 0.268, PCDR 78.4 -> 74.2 %:
+    # too few moves to decide. Try it with method.extras.ground_first.objects=true
+    objects: false  # resting objects slid onto the people's plane too
     object_sigma: 0.2  # a silhouette-fitted object's depth uncertainty: its size spread
   person_evidence:
     # synth-v3 tune, 12 scenes, with ground_first: people 0.279 / 0.285 -> 0.252 / 0.265 m
