@@ -256,3 +256,56 @@ def test_ground_first_slides_regressed_people_towards_their_true_depth(body_mode
     # the later stages' person-scale prior holds each person where the plane put it
     assert all(p.scale_ref == pytest.approx(math.exp(float(p.log_s))) for p in people)
     assert any(p.scale_ref != 1.0 for p in people)
+
+
+def _board_on_plane(camera, x: float, z_level: float, k: float):
+    """A street skateboard lying on the plane at level-frame (x, z_level), then slid along its
+    viewing rays by k (a depth error); its target mask rendered."""
+    import numpy as np
+    import roma
+
+    from recon.objects import load_library
+    from recon.optimize.state import ObjectFit, Placed
+    from recon.render import render_meshes
+
+    ex = load_library().get("skateboard/street")
+    v = torch.tensor(np.asarray(ex.vertices), dtype=torch.float32)
+    faces = torch.tensor(np.asarray(ex.faces), dtype=torch.int64)
+    R = roma.rotvec_to_rotmat(torch.tensor([math.radians(PITCH), 0.0, 0.0]))
+    low = v[v[:, 1].argmax()]  # the exemplar's y points down, as the camera's
+    t = R @ (torch.tensor([x, HEIGHT, z_level]) - low)
+    pose = Placed.from_translation(R, k * t, torch.tensor(math.log(k)),
+                                   (camera.f, camera.cx, camera.cy))
+    with torch.no_grad():
+        mask = render_meshes([pose.apply(v)], [faces], camera,
+                             with_depth=False).coverage[0].numpy()
+    return ObjectFit(id="o0", category="skateboard", exemplar=ex.name, vertices=v, faces=faces,
+                     part_ids={n: torch.tensor(np.asarray(i)) for n, i in ex.parts.items()},
+                     contacts=dict(ex.contacts), scale_mean=1.0, scale_std=0.15, pose=pose,
+                     target=mask, eta=~mask, visible_mask=mask,
+                     extent=float(np.ptp(np.asarray(ex.vertices), axis=0).max()))
+
+
+def test_a_resting_board_slides_onto_the_peoples_plane_without_moving_it(body_model):
+    """ground_first's objects: four people where they stand and a skateboard lying 30 % too
+    far; placed on the people's plane (not fitted with it), the plane is the people's own and
+    the board comes back most of the way (its share under sigma 0.2 against the plane's)."""
+    from recon.extras.ground_support import GroundSettings, place_on_ground
+    from recon.scene import Camera
+
+    camera = Camera.default(640, 480)
+    spots = {"h0": (-1.2, 5.0), "h1": (0.4, 6.0), "h2": (1.5, 7.5), "h3": (-0.2, 8.5)}
+
+    def people():
+        return [_person(body_model, "standing", *spots[i], 1.0, i, camera) for i in spots]
+
+    alone = place_on_ground(people(), [], camera,
+                            GroundSettings(0.06, 0.2, 3.0, objects=False), set())
+    board = _board_on_plane(camera, 0.5, 5.5, 1.3)
+    st = GroundSettings(0.06, 0.2, 3.0, objects=True, objects_in_fit=False)
+    rec = place_on_ground(people(), [board], camera, st, set())
+    assert rec.plane.height == pytest.approx(alone.plane.height, rel=1e-6)
+    assert torch.allclose(rec.plane.normal, alone.plane.normal, atol=1e-6)
+    assert "resting" in rec.decisions["o0"] and "on the plane" in rec.decisions["o0"]
+    left = math.log(1.3) + math.log(rec.moved["o0"])  # the board's remaining log depth error
+    assert abs(left) < 0.3 * math.log(1.3), rec.moved["o0"]
