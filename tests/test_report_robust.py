@@ -210,3 +210,21 @@ def test_the_per_scene_tie_is_the_reports_option(sweep_dir, tmp_path):
            "1 / 2 / 0" in part
     assert cells(part, "s0")[-1] == "–"
     assert report_main([str(sweep_dir), "-o", str(out), "--tie", "-1"]) == 2
+
+
+def test_table1b_says_so_when_the_catastrophe_counts_are_all_empty():
+    """A photo sweep's jobs write the count rows without values (no ground truth): Table 1b
+    is the one-line note, not a table of n/a."""
+    from types import SimpleNamespace
+
+    import pandas as pd
+
+    from eval.report.robust import robust_section
+
+    table = pd.DataFrame({"job": "j", "metric": ["n_matched_H", "n_matched_O", "E_H-col"],
+                          "value": [np.nan, np.nan, 3.0], "scene": "s0"})
+    assert robust_section(SimpleNamespace(table=table)).startswith("No catastrophe counts")
+
+
+def test_table1b_is_a_table_where_the_counts_have_values(report):
+    assert "No catastrophe counts" not in section(report, "## Table 1b")

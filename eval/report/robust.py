@@ -151,7 +151,9 @@ ROBUST_NOTE = (
 
 
 def robust_section(sweep: SweepTable) -> str:
-    if not any(m in set(sweep.table["metric"]) for m in ("n_matched_H", "n_matched_O")):
+    t = sweep.table
+    counted = t[t["metric"].isin(("n_matched_H", "n_matched_O"))]["value"]
+    if not bool((counted.notna() & (counted > 0)).any()):  # photos: the rows exist, empty
         return ("No catastrophe counts in these jobs (`n_matched_H`, `n_catastrophes_O`, ...: "
                 "jobs with ground truth, run with this code); Table 1 holds their means.\n")
     return grouped_tables(sweep, ROBUST_COLUMNS) + "\n" + ROBUST_NOTE + "\n"
