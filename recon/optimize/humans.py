@@ -17,7 +17,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import roma
 import torch
 
 from recon.optimize.common import (
@@ -29,7 +28,7 @@ from recon.optimize.common import (
 )
 from recon.optimize.joint import weighted_sum
 from recon.optimize.joint_loss import JointEvidence, LossSettings, Pose, joint_loss
-from recon.optimize.state import Person
+from recon.optimize.state import Person, similarities
 from recon.scene import Camera
 
 HUMAN_DOF = {"rotation": "omega", "translation": "dt", "scale": "log_s"}
@@ -54,15 +53,9 @@ def parameters(people: list[Person], optimise: tuple[str, ...]) -> list[torch.Te
     return params
 
 
-def people_poses(people: list[Person]) -> list:
+def people_poses(people: list[Person]) -> list[Pose]:
     """Every person's pose (``person_pose``), their rotations turned in one batched call."""
-    omegas = torch.stack([p.omega for p in people])
-    turns = roma.rotvec_to_rotmat(omegas)  # (N, 3, 3), as Person.rotation's per person
-    poses = []
-    for p, turn in zip(people, turns, strict=True):
-        s = torch.exp(p.log_s)
-        poses.append(Pose(turn @ p.R0, s * (p.t0 + p.dt), s))
-    return poses
+    return [Pose(R, T, s) for R, T, s in similarities(people)]
 
 
 def optimise_humans(people: list[Person], grids, camera: Camera, settings: HumanStageSettings,

@@ -18,7 +18,7 @@ from torch import Tensor
 
 
 def axis_angle_matrix(omega: Tensor) -> Tensor:
-    """(3,) axis-angle -> (3, 3) rotation, differentiable (also at omega = 0)."""
+    """(..., 3) axis-angle -> (..., 3, 3) rotation, differentiable (also at omega = 0)."""
     import roma
 
     return roma.rotvec_to_rotmat(omega)
@@ -63,6 +63,18 @@ class Person:
         v = self.body_proxy if which == "proxy" else self.body_full
         R, T, s = self.similarity()
         return s * v @ R.T + T
+
+
+def similarities(people: list[Person]) -> list[tuple[Tensor, Tensor, Tensor]]:
+    """Every person's ``similarity()``, their rotation residuals turned in one batched call."""
+    if not people:
+        return []
+    turns = axis_angle_matrix(torch.stack([p.omega for p in people]))  # (N, 3, 3)
+    out = []
+    for p, turn in zip(people, turns, strict=True):
+        s = torch.exp(p.log_s)
+        out.append((turn @ p.R0, s * (p.t0 + p.dt), s))
+    return out
 
 
 @dataclass
