@@ -216,11 +216,14 @@ class SubsetBoundExtra:
 class OccluderOrderExtra:
     """Joint stage: an object whose chosen occluder subset removed people first slides back
     along its viewing rays until it lies ``margin`` metres behind them where they overlap
-    (``recon.optimize.occluder_order``)."""
+    (``recon.optimize.occluder_order``); with ``forward`` one found far behind them comes
+    forward to the same place, its size kept within ``size_gate`` spreads of its prior."""
 
     enabled: bool = False
     margin: float = MISSING
     quantile: float = MISSING
+    forward: bool = False
+    size_gate: float = 2.0  # category size spreads below the mean an object may shrink to
 
 
 @dataclass

@@ -197,8 +197,12 @@ def joint_settings(cfg) -> JointStageSettings:
                      depth_search_people=bool(ds.people))
     if _on(cfg, "occluder_order"):
         oo = ex.occluder_order
+        if bool(oo.forward) and not float(oo.size_gate) >= 0:
+            raise ReconError(f"method.extras.occluder_order.size_gate: {oo.size_gate}; "
+                             "expected a number of size spreads >= 0")
         steps.update(occluder_order=True, occluder_margin=float(oo.margin),
-                     occluder_quantile=float(oo.quantile))
+                     occluder_quantile=float(oo.quantile),
+                     occluder_forward=float(oo.size_gate) if bool(oo.forward) else None)
     iterations, lr = _schedule(cfg, j)
     return JointStageSettings(iterations=iterations, lr=lr,
                               optimise_humans=tuple(j.optimise_humans), loss=loss,

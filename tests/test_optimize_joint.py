@@ -238,6 +238,43 @@ def test_the_occluder_push_leaves_a_consistent_object_alone(case):
     assert torch.equal(board.pose.uvl, uvl) and torch.equal(board.pose.log_s, log_s)
 
 
+@pytest.mark.parametrize("case", ["back only", "forward", "size-gated"])
+def test_forward_brings_an_object_far_behind_its_occluder_to_just_behind_them(case):
+    """Fitted at 7 m (s 1.46: true 4.8 m, s 1) behind the person it was seen through: the push
+    alone leaves it; ``forward`` brings it to where 90 % of the shared pixels have it 0.1 m
+    behind the person (the same place the push gives one in front), its silhouette the same;
+    a size prior that allows no less than 1.1 (mean 1.6, spread 0.25, gate 2) stops it there."""
+    from recon.bodies import load_body_model
+    from recon.optimize.common import loss_camera
+    from recon.optimize.occluder_order import push_behind_occluders
+
+    person, board = _surfboard_behind(load_body_model("anny"), start_depth=7.0)
+    if case == "size-gated":
+        board.scale_mean = 1.6
+    cam = loss_camera(CAM, 160)
+    before = float(torch.quantile(_order_ratios(person, board, cam), 0.9))
+    assert 0.5 < before < 0.8  # far behind
+    s0 = float(board.pose.log_s.exp())
+    with torch.no_grad():
+        sil0 = render_meshes([board.world()], board.faces, CAM).coverage[0].numpy()
+    moved = push_behind_occluders([person], [board], CAM, cam, 0.1, 0.9,
+                                  forward=case != "back only", size_gate=2.0)
+    if case == "back only":
+        assert moved == {} and float(board.pose.log_s.exp()) == s0
+        return
+    s1 = float(board.pose.log_s.exp())
+    if case == "forward":
+        assert moved["o0"] == pytest.approx(before, rel=1e-4)
+        assert float(torch.quantile(_order_ratios(person, board, cam), 0.9)) == \
+            pytest.approx(1.0, abs=2e-3)
+    else:
+        assert moved["o0"] == pytest.approx(1.1 / s0, rel=1e-5) and s1 == pytest.approx(1.1)
+        assert float(torch.quantile(_order_ratios(person, board, cam), 0.9)) < 0.95
+    with torch.no_grad():
+        sil1 = render_meshes([board.world()], board.faces, CAM).coverage[0].numpy()
+    assert (sil0 & sil1).sum() / (sil0 | sil1).sum() > 0.99
+
+
 def test_uncertain_steps_move_the_person_less_than_the_object():
     """The board behind the person against the masks, no depth search: gradient steps move
     both. With ours' uncertain_steps the person's rates are PHOSA's times sigma_p / (sigma_o
@@ -310,3 +347,10 @@ def test_the_new_settings_refuse_values_that_mean_nothing():
                                        "method.extras.uncertain_steps.object_sigma=0"]))
     with pytest.raises(ReconError, match="ground_first.min_people: 0"):
         stage_settings(compose_config(["tracker=none", "method.extras.ground_first.min_people=0"]))
+    with pytest.raises(ReconError, match="occluder_order.size_gate: -1"):
+        stage_settings(compose_config(["tracker=none", "method.extras.occluder_order.forward=true",
+                                       "method.extras.occluder_order.size_gate=-1"]))
+    s = stage_settings(compose_config(["tracker=none", "method.extras.occluder_order.forward=true",
+                                       "method.extras.occluder_order.size_gate=1.5"]))
+    assert s.joint.occluder_forward == 1.5
+    assert stage_settings(compose_config(["tracker=none"])).joint.occluder_forward is None

@@ -125,6 +125,10 @@ extras:
     enabled: true
     margin: 0.1  # tune-occluded: 0 / 0.1 / 0.2 / 0.3 gave centroid 0.663 / 0.656 / 0.687 / 0.707 m
     quantile: 0.9  # tune-occluded at margin 0.1: 0.5 / 0.9 / 1.0 gave 0.697 / 0.656 / 0.702 m
+    # an object found far behind the people it was seen through comes forward to just behind
+    # them, its intrinsic scale kept above its category's mean minus size_gate spreads
+    forward: false
+    size_gate: 2.0
   ground_plane:
     # off: on 8 scenes of synth-v3's tuning split it lowered PCDR 80.8 -> 68.3 % and raised the
     # people's median error 0.356 -> 0.375 m at 2.3x the time (its settings untuned); try it

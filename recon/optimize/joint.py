@@ -70,6 +70,7 @@ class JointStageSettings:
     occluder_order: bool = False  # ours' occluder_order
     occluder_margin: float = 0.0
     occluder_quantile: float = 0.9
+    occluder_forward: float | None = None  # its forward size gate (spreads); None: back only
     ground: GroundSettings | None = None  # ours' ground_plane (None: off)
     # ours' contact decisions (expansion, min_overlap, min_visible, through); None: none
     contact_decision: tuple[float, float, float, bool] | None = None
@@ -97,7 +98,9 @@ def optimise_joint(people: list[Person], objects: list[ObjectFit], person_grids,
         # before the depth prior's anchor is taken: the pushed depth is the evidence
         record.meta["occluder_push"] = push_behind_occluders(
             people, objects, camera, loss_camera(camera, settings.loss.resolution),
-            settings.occluder_margin, settings.occluder_quantile)
+            settings.occluder_margin, settings.occluder_quantile,
+            forward=settings.occluder_forward is not None,
+            size_gate=settings.occluder_forward or 0.0)
     contacts = []
     if settings.contact_decision is not None and people and objects:
         K = torch.as_tensor(camera.K, dtype=torch.float32, device=device)
