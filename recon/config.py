@@ -69,7 +69,7 @@ EXTRAS = ("pruned_search", "subset_bound", "visible_rotation", "depth_search", "
 # Extras of ours that are switched off until they earn their place on the tuning split (no
 # ablation: `method.extras.<name>.enabled=true` tries one).
 OPTIONAL_EXTRAS = ("ground_plane", "depth_prior", "joint_humans", "proxy_depth",
-                   "short_schedule", "uncertain_steps")
+                   "short_schedule", "uncertain_steps", "near_person")
 DETECTORS = ("colour_key", "coco")
 BODY_MODELS = ("anny", "smplx")
 INPAINTERS = ("telea", "ns", "biharmonic", "exemplar")
@@ -281,7 +281,7 @@ _EXTRA_RANGES = {  # (extra, key): (lo, hi)
     ("human_scale_prior", "weight"): (0.0, None), ("depth_prior", "weight"): (0.0, None),
     ("depth_prior", "people_sigma"): (1e-3, None), ("depth_prior", "object_fit_sigma"): (0.0, None),
     ("occluder_order", "margin"): (0.0, 1.0),
-    ("occluder_order", "quantile"): (0.0, 1.0),
+    ("occluder_order", "quantile"): (0.0, 1.0), ("near_person", "min_gap"): (0.0, 1.0),
     ("pruned_search", "hypotheses"): (1, None), ("pruned_search", "survivors"): (1, None),
     ("pruned_search", "iterations"): (0, None), ("subset_bound", "reach"): (0.0, None),
     ("visible_rotation", "iterations"): (0, None),

@@ -227,6 +227,18 @@ class OccluderOrderExtra:
 
 
 @dataclass
+class NearPersonExtra:
+    """Joint stage: an object fitted far behind a person whose mask overlaps its box also tries
+    that person's depth, ``offsets`` metres behind them, at its own size; the lower joint loss
+    wins (``recon.optimize.near_person``). ``min_gap``: how much nearer (a fraction of the
+    object's depth) the person must be."""
+
+    enabled: bool = False
+    offsets: list[float] = field(default_factory=lambda: [0.0, 0.25, 0.5, 0.75])
+    min_gap: float = 0.15
+
+
+@dataclass
 class GroundPlaneExtra:
     """Joint stage: a support plane fitted robustly to the standing people's soles and the
     resting objects' support points (``recon.extras.ground_plane``); before the steps every
@@ -340,6 +352,7 @@ class Extras:
     visible_rotation: VisibleRotationExtra = field(default_factory=VisibleRotationExtra)
     joint_humans: JointHumansExtra = field(default_factory=JointHumansExtra)
     occluder_order: OccluderOrderExtra = field(default_factory=OccluderOrderExtra)
+    near_person: NearPersonExtra = field(default_factory=NearPersonExtra)
     ground_plane: GroundPlaneExtra = field(default_factory=GroundPlaneExtra)
     contact_evidence: ContactEvidenceExtra = field(default_factory=ContactEvidenceExtra)
     proxy_depth: ProxyDepthExtra = field(default_factory=ProxyDepthExtra)

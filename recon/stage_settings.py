@@ -203,6 +203,12 @@ def joint_settings(cfg) -> JointStageSettings:
         steps.update(occluder_order=True, occluder_margin=float(oo.margin),
                      occluder_quantile=float(oo.quantile),
                      occluder_forward=float(oo.size_gate) if bool(oo.forward) else None)
+    if _on(cfg, "near_person"):
+        offsets = tuple(float(d) for d in ex.near_person.offsets)
+        if not offsets or min(offsets) < 0:
+            raise ReconError(f"method.extras.near_person.offsets: {list(offsets)}; expected "
+                             "one or more distances >= 0 (m behind the person)")
+        steps["near_person"] = (offsets, float(ex.near_person.min_gap))
     iterations, lr = _schedule(cfg, j)
     return JointStageSettings(iterations=iterations, lr=lr,
                               optimise_humans=tuple(j.optimise_humans), loss=loss,

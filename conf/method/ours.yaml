@@ -129,6 +129,12 @@ extras:
     # them, its intrinsic scale kept above its category's mean minus size_gate spreads
     forward: false
     size_gate: 2.0
+  near_person:
+    # off until measured: an object fitted far behind a person whose mask overlaps its box also
+    # tries that person's depth (offsets m behind them) at its own size; the lower joint loss wins
+    enabled: false
+    offsets: [0.0, 0.25, 0.5, 0.75]
+    min_gap: 0.15
   ground_plane:
     # off: on 8 scenes of synth-v3's tuning split it lowered PCDR 80.8 -> 68.3 % and raised the
     # people's median error 0.356 -> 0.375 m at 2.3x the time (its settings untuned); try it

@@ -48,6 +48,7 @@ from recon.optimize.joint_loss import (
     object_pose,
     person_pose,
 )
+from recon.optimize.near_person import search_near_people
 from recon.optimize.occluder_order import push_behind_occluders
 from recon.optimize.pose_search import matrix_to_rot6d, rot6d_to_matrix
 from recon.optimize.state import ObjectFit, Person, Placed
@@ -74,6 +75,8 @@ class JointStageSettings:
     ground: GroundSettings | None = None  # ours' ground_plane (None: off)
     # ours' contact decisions (expansion, min_overlap, min_visible, through); None: none
     contact_decision: tuple[float, float, float, bool] | None = None
+    # ours' near_person: (offsets behind the person in m, min_gap); None: off
+    near_person: tuple[tuple[float, ...], float] | None = None
     # ours' uncertain_steps: (people's, objects' relative depth uncertainty); None: off
     uncertain_steps: tuple[float, float] | None = None
 
@@ -123,6 +126,12 @@ def optimise_joint(people: list[Person], objects: list[ObjectFit], person_grids,
     with torch.no_grad():
         ev.log_z0 = log_depths(ev, *state_poses())
     with Timer() as timer:
+        if settings.near_person is not None and people and objects:
+            record.meta["near_person"] = search_near_people(
+                people, objects, lambda: float(weighted_sum(
+                    joint_loss(ev, *state_poses()),
+                    collision_factor(settings.collision_ramp, 0, settings.iterations))),
+                *settings.near_person)
         if settings.depth_search > 1 and people and objects:
             record.meta["depth_search"] = search_depths(
                 people if settings.depth_search_people else [], objects,

@@ -1,0 +1,80 @@
+"""Ours' near-person search (extra ``near_person``): an object fitted far behind a person
+whose mask overlaps its box also tries that person's depth, at its own size.
+
+A partly hidden object fitted to what is left of it looks smaller than it is, and a
+silhouette fit explains a smaller silhouette at the object's prior size by distance: occluded
+bicycles and motorcycles end 1.2-1.5x (and up to 18x) too far. Sliding along the viewing rays
+(``recon.optimize.depth_search``) keeps that projection and so cannot undo it. Here each such
+object also tries its translation moved along its ray to a few depths just behind the person
+(``offsets`` metres behind the person's centroid), its rotation and size kept: there it renders
+larger than its visible mask, which costs nothing where the person's mask (eta) hides it. The
+candidate with the lowest joint loss wins; where none beats the object's place, it stays.
+Before the joint steps, after the occluder order, objects one at a time.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import torch
+from torch import Tensor
+
+from recon.optimize.state import ObjectFit, Person
+from recon.scene import mask_bbox
+
+
+def _boxes_overlap(a: tuple[float, float, float, float] | None,
+                   b: tuple[float, float, float, float] | None) -> bool:
+    return a is not None and b is not None and a[0] < b[2] and b[0] < a[2] and \
+        a[1] < b[3] and b[1] < a[3]
+
+
+def near_people(o: ObjectFit, people: list[Person], min_gap: float) -> list[float]:
+    """Centroid depths of the people whose visible masks' boxes overlap ``o``'s visible mask's
+    box and who are nearer than ``o``'s centroid by more than ``min_gap`` of its depth."""
+    with torch.no_grad():
+        z_o = float(o.world().mean(0)[2])
+        box = mask_bbox(o.visible_mask)
+        out = []
+        for p in people:
+            if p.mask is None or not _boxes_overlap(box, mask_bbox(p.mask)):
+                continue
+            z_p = float(p.world("proxy").mean(0)[2])
+            if z_p < z_o * (1.0 - min_gap):
+                out.append(z_p)
+    return out
+
+
+def search_near_people(people: list[Person], objects: list[ObjectFit],
+                       total: Callable[[], float], offsets: tuple[float, ...],
+                       min_gap: float) -> dict[str, float]:
+    """Move each object of ``objects`` in place to the depth (its centroid ``offsets`` metres
+    behind a near person, :func:`near_people`) of lowest ``total()`` (the joint loss of the
+    instances where they are now), or leave it. Returns, per object moved, its new centroid
+    depth over the old."""
+    moved: dict[str, float] = {}
+    with torch.no_grad():
+        for o in objects:
+            targets = [z + d for z in near_people(o, people, min_gap) for d in offsets]
+            if not targets:
+                continue
+            z_c = float(o.world().mean(0)[2])
+            uvl = o.pose.uvl.clone()
+            best_loss, best_ratio = total(), 1.0
+            for z in targets:
+                ratio = z / z_c
+                o.pose.uvl = _along_ray(uvl, ratio)
+                loss = total()
+                if loss < best_loss:
+                    best_loss, best_ratio = loss, ratio
+            o.pose.uvl = _along_ray(uvl, best_ratio)
+            if best_ratio != 1.0:
+                moved[o.id] = best_ratio
+    return moved
+
+
+def _along_ray(uvl: Tensor, ratio: float) -> Tensor:
+    """The translation ``uvl`` moved along its viewing ray to ``ratio`` times its depth (its
+    pixel kept)."""
+    return uvl + torch.tensor([0.0, 0.0, math.log(ratio)], dtype=uvl.dtype, device=uvl.device)
