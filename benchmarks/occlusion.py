@@ -1,7 +1,7 @@
 """What the occlusion-aware object fit (inpainting, re-detection, subset choice, tau) changes.
 
     python benchmarks/occlusion.py [--suite synth-v3|synth-v2]
-                                   [--split tune|test|tune-occluded|test-occluded | --root DIR]
+                                   [--split tune|test|tune-occluded|test-occluded|... | --root DIR]
                                    [--variants NAME|KEY=VALUE[,KEY=VALUE] ...]
                                    [--limit N] [--method ours|paper|phosa] [--whole]
                                    [--per-scene]
@@ -255,7 +255,10 @@ def main() -> None:
     rng = np.random.default_rng(0)
     first = args.variants[0]
     split = SUITES[args.suite].splits.get(args.split)
-    kinds = ("occluded",) if split is None or split.kind else ("occluded", "all")
+    if split is None:
+        kinds: tuple[str, ...] = ("occluded",)
+    else:
+        kinds = (split.kind,) if split.kind else ("occluded", "all")
     for kind in kinds:
         scope = "whole method" if args.whole else "object stage alone"
         print(f"\n{args.suite} {args.split}, kind {kind}, {scope}; mean [95 % interval of "

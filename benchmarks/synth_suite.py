@@ -3,7 +3,7 @@
     python benchmarks/synth_suite.py [--suite synth-v2|synth-v1] [--splits NAME ...] [--out DIR]
 
 Generates the suite's splits (default every one; synth-v2: tune and test, 48 scenes, plus
-tune-occluded and test-occluded, 24 each), prints the
+tune-occluded and test-occluded, tune-uneven and test-uneven, 24 each), prints the
 generation time and peak memory, then, at initialisation — every person placed
 from the simulated regressor output (depth f / sigma), objects at their true pose — the
 share of candidate human-human and human-object pairs that interpenetrate (deeper than

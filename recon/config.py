@@ -86,7 +86,8 @@ class DataConfig:
     root: str | None = None  # a folder of scene folders; null = the built-in suite
     # the built-in suite used when root is null: synth-v3 | synth-v2 | synth-v1 | coco-persons
     suite: str = "synth-v3"
-    # built-in suite only: tune (the only split to tune on) or test (published figures);
+    # built-in suite only: tune (the only split to tune on) or test (published figures), or
+    # a kind's own pair: tune-occluded / test-occluded, tune-uneven / test-uneven;
     # synth-v1 has one split and ignores this
     split: str = "test"
     suite_scenes: int | None = 12  # built-in suite only: its first N scenes (null = all 24)

@@ -177,11 +177,13 @@ def test_splits_are_distinct_and_named():
 
     v2 = SUITES["synth-v2"]
     assert SUITES["synth-v3"].splits == v2.splits and SUITES["synth-v3"].version == "v3"
-    assert set(v2.splits) == {"tune", "test", "tune-occluded", "test-occluded"}
-    assert len({s.seed for s in v2.splits.values()}) == 4
+    assert set(v2.splits) == {"tune", "test", "tune-occluded", "test-occluded",
+                              "tune-uneven", "test-uneven"}
+    assert len({s.seed for s in v2.splits.values()}) == 6
     assert v2.splits["tune"].count + v2.splits["test"].count == 48
     assert v2.splits["test-occluded"].kind == "occluded"
     assert v2.splits["tune-occluded"].kind == "occluded"
+    assert v2.splits["test-uneven"].kind == v2.splits["tune-uneven"].kind == "uneven"
     assert v2.splits["tune"].kind is None and v2.splits["test"].kind is None
     assert suite_root("synth-v2", "tune", "/c") != suite_root("synth-v2", "test", "/c")
     assert suite_root("synth-v1", "test", "/c") == Path("/c/suites/synth-v1")

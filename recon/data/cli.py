@@ -11,7 +11,7 @@ from recon.errors import ReconError
 
 
 def _parser() -> argparse.ArgumentParser:
-    from recon.data.synth import KINDS
+    from recon.data.synth import ALL_KINDS, KINDS
 
     p = argparse.ArgumentParser(
         prog="recon-synth",
@@ -21,8 +21,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, type=Path, help="output folder (created)")
     p.add_argument("--seed", type=int, default=0, help="base seed (default 0)")
     p.add_argument("--count", type=int, default=8, help="number of scenes (default 8)")
-    p.add_argument("--kind", choices=KINDS, default=None,
-                   help="scene kind; default cycles through all kinds")
+    p.add_argument("--kind", choices=ALL_KINDS, default=None,
+                   help=f"scene kind; default cycles through {', '.join(KINDS)} "
+                        "(uneven, people and objects not all on one flat ground, only by name)")
     p.add_argument("--version", choices=("v3", "v2", "v1"), default="v3",
                    help="benchmark version: v3 (default; v2 with every object at a real adult "
                         "size, the method's size prior), v2 (held-out object shapes, varied "

@@ -175,6 +175,8 @@ def write_benchmark_scene(rendered: RenderedScene, folder: Path, model, seed: in
             "generator": "recon-synth"}
     if settings.v2:
         meta.update(suite_version=f"synth-{settings.version}", distractors=distractors)
+    if composed.support is not None:
+        meta.update(composed.support)
     gt = Scene(cam, instances, image=rendered.image, meta=meta)
     if folder.exists():
         shutil.rmtree(folder)

@@ -9,6 +9,10 @@
   where published figures come from. Two more splits hold only the occluded kind, for the
   occlusion-aware object fit, whose effects six scenes cannot resolve: ``tune-occluded``
   (seed 24, 24 scenes, tuning only) and ``test-occluded`` (seed 23, 24 scenes, held out).
+  Two hold only the uneven kind (``recon.data.uneven``: people on a kerb, seated, riding or
+  in the air beside people standing on the main ground, the ground sometimes sloping), where
+  one ground plane under everyone is wrong: ``tune-uneven`` (seed 25, 24 scenes, tuning only)
+  and ``test-uneven`` (seed 26, 24 scenes, held out).
 - ``synth-v1``: the earlier benchmark (library exemplars, one camera; ``recon.data.synth``),
   24 scenes from seed 1, one split (``all``), kept reproducible by name for comparison.
 
@@ -51,7 +55,9 @@ class SuiteSpec:
 
 V2_SPLITS = {"tune": Split(21, 24), "test": Split(22, 24),
              "tune-occluded": Split(24, 24, "occluded"),
-             "test-occluded": Split(23, 24, "occluded")}
+             "test-occluded": Split(23, 24, "occluded"),
+             "tune-uneven": Split(25, 24, "uneven"),
+             "test-uneven": Split(26, 24, "uneven")}
 SUITES = {
     "synth-v3": SuiteSpec("v3", V2_SPLITS),
     "synth-v2": SuiteSpec("v2", V2_SPLITS),

@@ -19,7 +19,9 @@ Three versions, chosen by :class:`SynthSettings` (``SYNTH_V1``, ``SYNTH_V2``, ``
 A scene is drawn from a seed: one or more interaction templates (people side by side or
 facing, a person on a bench, riding or beside a bicycle/motorcycle, on a skateboard,
 carrying a surfboard, using a laptop, swinging a bat or racket, standing in front of an
-object) on a ground plane, seen by a slightly pitched camera. It is rendered (shaded RGB,
+object) on a ground plane, seen by a slightly pitched camera. The uneven kind, drawn only by
+name (``EXTRA_KINDS``), puts one group off that plane: on a kerb, seated, riding or in the
+air, the ground sometimes sloping (``recon.data.uneven``). It is rendered (shaded RGB,
 textured background, palette colours with texture noise), its visible masks come from the
 same rasterisation, and a simulated regressor (``recon.data.regressor``) writes the per-person
 initialisation. Scenes whose truth interpenetrates deeper than 5 mm, or that miss their
@@ -34,6 +36,7 @@ from functools import partial
 import numpy as np
 
 from recon.data import templates as T
+from recon.data import uneven as U
 from recon.data.actors import Actor, place_object
 from recon.data.contact import GT_TOLERANCE, penetration_depth, rotation_x
 from recon.data.regressor import simulate_regressor
@@ -41,7 +44,12 @@ from recon.errors import ReconError
 from recon.inputs.humans_json import HumanInit
 from recon.scene import Camera
 
-KINDS = ("hh", "ho", "mixed", "occluded")
+KINDS = ("hh", "ho", "mixed", "occluded")  # the kinds a suite without a fixed kind cycles through
+# kinds drawn only when asked for by name (recon-synth --kind, a split's kind), so the suites
+# that cycle through KINDS stay as they were: uneven (recon.data.uneven) does not stand
+# everything on one flat ground
+EXTRA_KINDS = ("uneven",)
+ALL_KINDS = KINDS + EXTRA_KINDS
 HO_TEMPLATES = ("bench", "ride_bicycle", "ride_motorcycle", "beside_bicycle", "skate",
                 "surfboard", "laptop", "bat", "tennis_racket")
 
@@ -93,6 +101,8 @@ class ComposedScene:
     actors: list[Actor]  # vertices in the camera frame
     pitch: np.ndarray  # (3, 3) level -> camera rotation
     templates: list[str]
+    # the uneven kind: what was uneven and where the main ground is (recon.data.uneven.describe)
+    support: dict | None = None
 
 
 def _ho_group(ctx: T.Context, name: str, x: float, z: float) -> list[Actor]:
@@ -144,7 +154,7 @@ def _groups(kind: str, ctx: T.Context, z: float,
     if kind == "occluded":
         groups = [T.occluded_object(ctx, rng.uniform(-0.3, 0.3), z)]
         return ["occluded_object"], groups
-    raise ReconError(f"unknown scene kind '{kind}'; expected one of {KINDS}")
+    raise ReconError(f"unknown scene kind '{kind}'; expected one of {ALL_KINDS}")
 
 
 def _separate_groups(groups: list[list[Actor]]) -> list[Actor]:
@@ -216,11 +226,17 @@ def compose_scene(kind: str, rng: np.random.Generator, model, library,
         ctx.draw_object = partial(draw_object, sizes=settings.object_sizes)
     depth = rng.uniform(*settings.depth) * (f / max(settings.width, settings.height)
                                             if settings.v2 else 1.0)
-    names, groups = _groups(kind, ctx, depth, settings)
+    plan = None
+    if kind == "uneven":
+        names, groups, plan = U.draw_uneven(ctx, depth)
+    else:
+        names, groups = _groups(kind, ctx, depth, settings)
     if settings.v2:
         extra_names, extra_groups = _extras(ctx, settings, f, depth)
         names, groups = names + extra_names, groups + extra_groups
     actors = _separate_groups(groups)
+    if plan is not None:
+        U.apply_slope(plan, groups)
     for actor in actors:
         actor.set_vertices(actor.vertices @ pitch.T, actor.collider.vertices @ pitch.T)
         if "keypoints" in actor.meta:
@@ -228,7 +244,8 @@ def compose_scene(kind: str, rng: np.random.Generator, model, library,
     camera = Camera(f=f, cx=settings.width / 2, cy=settings.height / 2, width=settings.width,
                     height=settings.height)
     _rename(actors)
-    return ComposedScene(kind, camera, actors, pitch, names)
+    support = U.describe(plan, pitch, actors) if plan is not None else None
+    return ComposedScene(kind, camera, actors, pitch, names, support)
 
 
 def _rename(actors: list[Actor]) -> None:

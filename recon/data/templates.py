@@ -182,9 +182,11 @@ def beside_vehicle(ctx: Context, x: float, z: float, category: str) -> list[Acto
     return [vehicle, person]
 
 
-def skate(ctx: Context, x: float, z: float) -> list[Actor]:
+def skate(ctx: Context, x: float, z: float, mode: str | None = None) -> list[Actor]:
+    """A person standing on a skateboard; synth-v2 draws the board ``mode`` (flat: ridden;
+    side or flipped: lying beside the person) unless it is given."""
     if ctx.v2:
-        mode = str(ctx.rng.choice(["flat", "side", "flipped"]))
+        mode = mode or str(ctx.rng.choice(["flat", "side", "flipped"]))
         if mode != "flat":
             return _board_beside(ctx, x, z, mode)
     board = stand(ctx.object("skateboard", ctx.free_yaw(ctx.rng.uniform(-0.6, 0.6))), ctx, x, z)
