@@ -354,3 +354,46 @@ def test_the_new_settings_refuse_values_that_mean_nothing():
                                        "method.extras.occluder_order.size_gate=1.5"]))
     assert s.joint.occluder_forward == 1.5
     assert stage_settings(compose_config(["tracker=none"])).joint.occluder_forward is None
+    with pytest.raises(ReconError, match=r"near_person.offsets: \[-0.5\]"):
+        stage_settings(compose_config(["tracker=none", "method.extras.near_person.enabled=true",
+                                       "method.extras.near_person.offsets=[-0.5]"]))
+    s = stage_settings(compose_config(["tracker=none", "method.extras.near_person.enabled=true"]))
+    assert s.joint.near_person == ((0.0, 0.25, 0.5, 0.75), 0.15)
+
+
+@pytest.mark.parametrize("case", ["moves to the best", "stays", "person not nearer",
+                                  "masks apart"])
+def test_near_person_tries_depths_just_behind_the_person_at_the_objects_own_size(case):
+    """The board at 7 m at its true size (it renders smaller than it is), behind the person
+    at 4 m whose mask overlaps its box: near_person tries the person's depth plus each offset
+    (its pixel and size kept) and keeps the lowest energy (here, a stand-in energy that is
+    least at 4.8 m, the truth: the candidate 4.0 + 0.75 wins); it stays when its place is
+    lowest, when the person is not nearer by min_gap, or when their masks' boxes are apart."""
+    from recon.bodies import load_body_model
+    from recon.optimize.near_person import search_near_people
+
+    person, board = _surfboard_behind(load_body_model("anny"), start_depth=7.0)
+    board.pose.log_s = torch.tensor(0.0)
+    if case == "masks apart":
+        person.mask = np.zeros_like(person.mask)
+        person.mask[:5, :5] = True
+    with torch.no_grad():
+        z_p = float(person.world("proxy").mean(0)[2])
+        c0 = board.world().mean(0)
+    pixel = board.pose.uvl[:2].clone()
+
+    def centroid_depth() -> float:
+        with torch.no_grad():
+            return float(board.world().mean(0)[2])
+
+    energy = (lambda: abs(centroid_depth() - float(c0[2]))) if case == "stays" else \
+        (lambda: abs(centroid_depth() - 4.8))
+    min_gap = 0.5 if case == "person not nearer" else 0.15
+    moved = search_near_people([person], [board], energy, (0.0, 0.25, 0.5, 0.75), min_gap)
+    if case != "moves to the best":
+        assert moved == {} and centroid_depth() == pytest.approx(float(c0[2]), rel=1e-6)
+        return
+    assert 3.9 < z_p < 4.1
+    assert moved["o0"] == pytest.approx((z_p + 0.75) / float(c0[2]), rel=1e-6)
+    assert abs(centroid_depth() - (z_p + 0.75)) < 0.02  # the board's centroid near its t
+    assert torch.equal(board.pose.uvl[:2], pixel) and float(board.pose.log_s) == 0.0

@@ -51,8 +51,9 @@ def search_near_people(people: list[Person], objects: list[ObjectFit],
                        min_gap: float) -> dict[str, float]:
     """Move each object of ``objects`` in place to the depth (its centroid ``offsets`` metres
     behind a near person, :func:`near_people`) of lowest ``total()`` (the joint loss of the
-    instances where they are now), or leave it. Returns, per object moved, its new centroid
-    depth over the old."""
+    instances where they are now), or leave it: the translation's depth times z / z_c (z_c
+    the centroid's), which puts the centroid within the object's own offset from its
+    translation of z. Returns, per object moved, that factor."""
     moved: dict[str, float] = {}
     with torch.no_grad():
         for o in objects:
@@ -63,7 +64,7 @@ def search_near_people(people: list[Person], objects: list[ObjectFit],
             uvl = o.pose.uvl.clone()
             best_loss, best_ratio = total(), 1.0
             for z in targets:
-                ratio = z / z_c
+                ratio = z / z_c  # the translation's depth times it: the centroid near z
                 o.pose.uvl = _along_ray(uvl, ratio)
                 loss = total()
                 if loss < best_loss:
