@@ -283,6 +283,7 @@ _EXTRA_RANGES = {  # (extra, key): (lo, hi)
     ("depth_prior", "people_sigma"): (1e-3, None), ("depth_prior", "object_fit_sigma"): (0.0, None),
     ("occluder_order", "margin"): (0.0, 1.0),
     ("occluder_order", "quantile"): (0.0, 1.0), ("near_person", "min_gap"): (0.0, 1.0),
+    ("near_person", "min_move"): (0.0, 1.0),
     ("pruned_search", "hypotheses"): (1, None), ("pruned_search", "survivors"): (1, None),
     ("pruned_search", "iterations"): (0, None), ("subset_bound", "reach"): (0.0, None),
     ("visible_rotation", "iterations"): (0, None),

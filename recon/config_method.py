@@ -231,11 +231,13 @@ class NearPersonExtra:
     """Joint stage: an object fitted far behind a person whose mask overlaps its box also tries
     that person's depth, ``offsets`` metres behind them, at its own size; the lower joint loss
     wins (``recon.optimize.near_person``). ``min_gap``: how much nearer (a fraction of the
-    object's depth) the person must be."""
+    object's depth) the person must be; ``min_move``: how much nearer a candidate must bring
+    the object."""
 
     enabled: bool = False
     offsets: list[float] = field(default_factory=lambda: [0.0, 0.25, 0.5, 0.75])
     min_gap: float = 0.15
+    min_move: float = 0.0  # a candidate must bring the object this fraction nearer
 
 
 @dataclass

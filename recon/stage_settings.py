@@ -208,7 +208,8 @@ def joint_settings(cfg) -> JointStageSettings:
         if not offsets or min(offsets) < 0:
             raise ReconError(f"method.extras.near_person.offsets: {list(offsets)}; expected "
                              "one or more distances >= 0 (m behind the person)")
-        steps["near_person"] = (offsets, float(ex.near_person.min_gap))
+        steps["near_person"] = (offsets, float(ex.near_person.min_gap),
+                                float(ex.near_person.min_move))
     iterations, lr = _schedule(cfg, j)
     return JointStageSettings(iterations=iterations, lr=lr,
                               optimise_humans=tuple(j.optimise_humans), loss=loss,

@@ -358,11 +358,11 @@ def test_the_new_settings_refuse_values_that_mean_nothing():
         stage_settings(compose_config(["tracker=none", "method.extras.near_person.enabled=true",
                                        "method.extras.near_person.offsets=[-0.5]"]))
     s = stage_settings(compose_config(["tracker=none", "method.extras.near_person.enabled=true"]))
-    assert s.joint.near_person == ((0.0, 0.25, 0.5, 0.75), 0.15)
+    assert s.joint.near_person == ((0.0, 0.25, 0.5, 0.75), 0.15, 0.0)
 
 
 @pytest.mark.parametrize("case", ["moves to the best", "stays", "person not nearer",
-                                  "masks apart"])
+                                  "masks apart", "min_move"])
 def test_near_person_tries_depths_just_behind_the_person_at_the_objects_own_size(case):
     """The board at 7 m at its true size (it renders smaller than it is), behind the person
     at 4 m whose mask overlaps its box: near_person tries the person's depth plus each offset
@@ -389,7 +389,15 @@ def test_near_person_tries_depths_just_behind_the_person_at_the_objects_own_size
     energy = (lambda: abs(centroid_depth() - float(c0[2]))) if case == "stays" else \
         (lambda: abs(centroid_depth() - 4.8))
     min_gap = 0.5 if case == "person not nearer" else 0.15
-    moved = search_near_people([person], [board], energy, (0.0, 0.25, 0.5, 0.75), min_gap)
+    min_move = 0.38 if case == "min_move" else 0.0
+    moved = search_near_people([person], [board], energy, (0.0, 0.25, 0.5, 0.75), min_gap,
+                               min_move)
+    if case == "min_move":  # only the candidates at least 38 % nearer: the best of them
+        allowed = [z_p + d for d in (0.0, 0.25, 0.5, 0.75) if (z_p + d) / float(c0[2]) <= 0.62]
+        assert 0 < len(allowed) < 4
+        best = min(allowed, key=lambda z: abs(z - 4.8))
+        assert moved["o0"] == pytest.approx(best / float(c0[2]), rel=1e-6)
+        return
     if case != "moves to the best":
         assert moved == {} and centroid_depth() == pytest.approx(float(c0[2]), rel=1e-6)
         return

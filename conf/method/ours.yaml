@@ -135,6 +135,7 @@ extras:
     enabled: false
     offsets: [0.0, 0.25, 0.5, 0.75]
     min_gap: 0.15
+    min_move: 0.0
   ground_plane:
     # off: on 8 scenes of synth-v3's tuning split it lowered PCDR 80.8 -> 68.3 % and raised the
     # people's median error 0.356 -> 0.375 m at 2.3x the time (its settings untuned); try it

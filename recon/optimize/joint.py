@@ -75,8 +75,8 @@ class JointStageSettings:
     ground: GroundSettings | None = None  # ours' ground_plane (None: off)
     # ours' contact decisions (expansion, min_overlap, min_visible, through); None: none
     contact_decision: tuple[float, float, float, bool] | None = None
-    # ours' near_person: (offsets behind the person in m, min_gap); None: off
-    near_person: tuple[tuple[float, ...], float] | None = None
+    # ours' near_person: (offsets behind the person in m, min_gap, min_move); None: off
+    near_person: tuple[tuple[float, ...], float, float] | None = None
     # ours' uncertain_steps: (people's, objects' relative depth uncertainty); None: off
     uncertain_steps: tuple[float, float] | None = None
 
