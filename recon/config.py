@@ -65,11 +65,12 @@ ABLATIONS = (*_GROUPS["none"], *PAPER_ABLATIONS, *EXTRA_ABLATIONS)
 EXTRAS = ("pruned_search", "subset_bound", "visible_rotation", "depth_search", "pair_depth",
           "collision_ramp",
           "reprojection", "human_scale_prior",
-          "iou_subset", "occluder_order", "contact_evidence", "ground_first", "person_evidence")
+          "iou_subset", "occluder_order", "contact_evidence", "ground_first", "person_evidence",
+          "near_person")
 # Extras of ours that are switched off until they earn their place on the tuning split (no
 # ablation: `method.extras.<name>.enabled=true` tries one).
 OPTIONAL_EXTRAS = ("ground_plane", "depth_prior", "joint_humans", "proxy_depth",
-                   "short_schedule", "uncertain_steps", "near_person")
+                   "short_schedule", "uncertain_steps")
 DETECTORS = ("colour_key", "coco")
 BODY_MODELS = ("anny", "smplx")
 INPAINTERS = ("telea", "ns", "biharmonic", "exemplar")

@@ -238,6 +238,7 @@ class NearPersonExtra:
     offsets: list[float] = field(default_factory=lambda: [0.0, 0.25, 0.5, 0.75])
     min_gap: float = 0.15
     min_move: float = 0.0  # a candidate must bring the object this fraction nearer
+    keep_order: bool = False  # a candidate must not raise the depth-order term
 
 
 @dataclass

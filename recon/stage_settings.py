@@ -209,7 +209,7 @@ def joint_settings(cfg) -> JointStageSettings:
             raise ReconError(f"method.extras.near_person.offsets: {list(offsets)}; expected "
                              "one or more distances >= 0 (m behind the person)")
         steps["near_person"] = (offsets, float(ex.near_person.min_gap),
-                                float(ex.near_person.min_move))
+                                float(ex.near_person.min_move), bool(ex.near_person.keep_order))
     iterations, lr = _schedule(cfg, j)
     return JointStageSettings(iterations=iterations, lr=lr,
                               optimise_humans=tuple(j.optimise_humans), loss=loss,

@@ -143,6 +143,7 @@ def test_the_paper_is_phosa_plus_its_additions():
     ("no_visible_rotation", lambda s: s.objects.visible_rotation is None),
     ("no_contact_evidence", lambda s: "contact" not in s.joint.loss.terms
      and {"inter", "inter_part"} <= s.joint.loss.terms),
+    ("no_near_person", lambda s: s.joint.near_person is None),
 ])
 def test_each_extra_ablation_turns_off_only_its_extra(ablation, check):
     from dataclasses import asdict

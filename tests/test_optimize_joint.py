@@ -358,11 +358,11 @@ def test_the_new_settings_refuse_values_that_mean_nothing():
         stage_settings(compose_config(["tracker=none", "method.extras.near_person.enabled=true",
                                        "method.extras.near_person.offsets=[-0.5]"]))
     s = stage_settings(compose_config(["tracker=none", "method.extras.near_person.enabled=true"]))
-    assert s.joint.near_person == ((0.0, 0.25, 0.5, 0.75), 0.15, 0.0)
+    assert s.joint.near_person == ((0.0, 0.25, 0.5, 0.75), 0.15, 0.2, False)
 
 
 @pytest.mark.parametrize("case", ["moves to the best", "stays", "person not nearer",
-                                  "masks apart", "min_move"])
+                                  "masks apart", "min_move", "keep_order"])
 def test_near_person_tries_depths_just_behind_the_person_at_the_objects_own_size(case):
     """The board at 7 m at its true size (it renders smaller than it is), behind the person
     at 4 m whose mask overlaps its box: near_person tries the person's depth plus each offset
@@ -390,8 +390,16 @@ def test_near_person_tries_depths_just_behind_the_person_at_the_objects_own_size
         (lambda: abs(centroid_depth() - 4.8))
     min_gap = 0.5 if case == "person not nearer" else 0.15
     min_move = 0.38 if case == "min_move" else 0.0
-    moved = search_near_people([person], [board], energy, (0.0, 0.25, 0.5, 0.75), min_gap,
-                               min_move)
+
+    def order() -> float:  # a stand-in depth-order term: only the candidate at 4.75 raises it
+        return 1.0 if 4.6 < centroid_depth() < 6.0 else 0.0
+    moved = search_near_people([person], [board], lambda: (energy(), order()),
+                               (0.0, 0.25, 0.5, 0.75), min_gap, min_move,
+                               keep_order=case == "keep_order")
+    if case == "keep_order":  # the best candidate that keeps the order: 0.5 m behind
+        assert centroid_depth() == pytest.approx(z_p + 0.5, abs=0.02)
+        assert moved["o0"] == pytest.approx((z_p + 0.5) / float(c0[2]), rel=1e-6)
+        return
     if case == "min_move":  # only the candidates at least 38 % nearer: the best of them
         allowed = [z_p + d for d in (0.0, 0.25, 0.5, 0.75) if (z_p + d) / float(c0[2]) <= 0.62]
         assert 0 < len(allowed) < 4

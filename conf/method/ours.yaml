@@ -126,16 +126,29 @@ extras:
     margin: 0.1  # tune-occluded: 0 / 0.1 / 0.2 / 0.3 gave centroid 0.663 / 0.656 / 0.687 / 0.707 m
     quantile: 0.9  # tune-occluded at margin 0.1: 0.5 / 0.9 / 1.0 gave 0.697 / 0.656 / 0.702 m
     # an object found far behind the people it was seen through comes forward to just behind
-    # them, its intrinsic scale kept above its category's mean minus size_gate spreads
+    # them, its intrinsic scale kept above its category's mean minus size_gate spreads. Off:
+    # the two tuning splits disagree (method.extras.occluder_order.forward=true): tune, 24
+    # scenes, objects 0.420 / 0.348 -> 0.336 / 0.280 m (better in 6 scenes, worse in 0);
+    # tune-occluded, 24, 0.871 / 0.557 -> 0.846 / 0.552 (better 5, worse 8: a bench behind its
+    # sitter, a bicycle behind its rider are not "just behind" them; docs/results.md)
     forward: false
     size_gate: 2.0
   near_person:
-    # off until measured: an object fitted far behind a person whose mask overlaps its box also
-    # tries that person's depth (offsets m behind them) at its own size; the lower joint loss wins
-    enabled: false
+    # an object fitted far behind a person whose mask overlaps its box also tries that
+    # person's depth (offsets m behind them) at its own size; the lower joint loss wins.
+    # synth-v3 tune + tune-occluded, 48 scenes (method.extras.near_person.min_move=0,0.2):
+    # objects 0.677 / 0.377 m (mean / median) -> 0.349 / 0.330 and 0.334 / 0.314 (better in
+    # 13 / 10 scenes, worse in 8 / 1), object catastrophes 8 -> 0 of 45. Held out (test,
+    # test-occluded, seed 61: 72 scenes, the rule written before): objects 0.604 / 0.320 ->
+    # 0.501 / 0.293 (better 9, worse 3), people 0.341 / 0.292 -> 0.327 / 0.276, object
+    # catastrophes 10 -> 6 of 66; but PCDR 74.3 -> 70.2 % and E_HO-col 12.5 -> 17.5 %
+    # (docs/results.md)
+    enabled: true
     offsets: [0.0, 0.25, 0.5, 0.75]
     min_gap: 0.15
-    min_move: 0.0
+    # 2 sigma of a fitted object's depth error (0.1 on tune): a nearer move is within it
+    min_move: 0.2
+    keep_order: false
   ground_plane:
     # off: on 8 scenes of synth-v3's tuning split it lowered PCDR 80.8 -> 68.3 % and raised the
     # people's median error 0.356 -> 0.375 m at 2.3x the time (its settings untuned); try it

@@ -75,8 +75,8 @@ class JointStageSettings:
     ground: GroundSettings | None = None  # ours' ground_plane (None: off)
     # ours' contact decisions (expansion, min_overlap, min_visible, through); None: none
     contact_decision: tuple[float, float, float, bool] | None = None
-    # ours' near_person: (offsets behind the person in m, min_gap, min_move); None: off
-    near_person: tuple[tuple[float, ...], float, float] | None = None
+    # ours' near_person: (offsets behind the person in m, min_gap, min_move, keep_order)
+    near_person: tuple[tuple[float, ...], float, float, bool] | None = None
     # ours' uncertain_steps: (people's, objects' relative depth uncertainty); None: off
     uncertain_steps: tuple[float, float] | None = None
 
@@ -127,11 +127,17 @@ def optimise_joint(people: list[Person], objects: list[ObjectFit], person_grids,
         ev.log_z0 = log_depths(ev, *state_poses())
     with Timer() as timer:
         if settings.near_person is not None and people and objects:
+            offsets, min_gap, min_move, keep_order = settings.near_person
+            # with keep_order the collisions count at their weight at the stage's end
+            factor = collision_factor(settings.collision_ramp,
+                                      settings.iterations - 1 if keep_order else 0,
+                                      settings.iterations)
+
+            def evaluate() -> tuple[float, float]:
+                terms = joint_loss(ev, *state_poses())
+                return float(weighted_sum(terms, factor)), float(terms.get("depth", 0.0))
             record.meta["near_person"] = search_near_people(
-                people, objects, lambda: float(weighted_sum(
-                    joint_loss(ev, *state_poses()),
-                    collision_factor(settings.collision_ramp, 0, settings.iterations))),
-                *settings.near_person)
+                people, objects, evaluate, offsets, min_gap, min_move, keep_order)
         if settings.depth_search > 1 and people and objects:
             record.meta["depth_search"] = search_depths(
                 people if settings.depth_search_people else [], objects,

@@ -47,13 +47,16 @@ def near_people(o: ObjectFit, people: list[Person], min_gap: float) -> list[floa
 
 
 def search_near_people(people: list[Person], objects: list[ObjectFit],
-                       total: Callable[[], float], offsets: tuple[float, ...],
-                       min_gap: float, min_move: float = 0.0) -> dict[str, float]:
+                       evaluate: Callable[[], tuple[float, float]], offsets: tuple[float, ...],
+                       min_gap: float, min_move: float = 0.0,
+                       keep_order: bool = False) -> dict[str, float]:
     """Move each object of ``objects`` in place to the depth (its centroid ``offsets`` metres
-    behind a near person, :func:`near_people`) of lowest ``total()`` (the joint loss of the
-    instances where they are now), or leave it; a candidate counts only if it brings the
-    object at least ``min_move`` of its depth nearer (a nearer move is within the fit's own
-    depth error). The translation's depth is multiplied by z / z_c (z_c
+    behind a near person, :func:`near_people`) of lowest joint loss, or leave it;
+    ``evaluate()``: the joint loss and its depth-order term of the instances where they are
+    now. A candidate counts only if it brings the object at least ``min_move`` of its depth
+    nearer (a nearer move is within the fit's own depth error) and, with ``keep_order``, if
+    its depth-order term is no larger than the object's place's (the masks' order is evidence
+    a move must not break). The translation's depth is multiplied by z / z_c (z_c
     the centroid's), which puts the centroid within the object's own offset from its
     translation of z. Returns, per object moved, that factor."""
     moved: dict[str, float] = {}
@@ -64,14 +67,15 @@ def search_near_people(people: list[Person], objects: list[ObjectFit],
                 continue
             z_c = float(o.world().mean(0)[2])
             uvl = o.pose.uvl.clone()
-            best_loss, best_ratio = total(), 1.0
+            best_loss, order_0 = evaluate()
+            best_ratio = 1.0
             for z in targets:
                 ratio = z / z_c  # the translation's depth times it: the centroid near z
                 if ratio > 1.0 - min_move:
                     continue
                 o.pose.uvl = _along_ray(uvl, ratio)
-                loss = total()
-                if loss < best_loss:
+                loss, order = evaluate()
+                if loss < best_loss and not (keep_order and order > order_0):
                     best_loss, best_ratio = loss, ratio
             o.pose.uvl = _along_ray(uvl, best_ratio)
             if best_ratio != 1.0:
