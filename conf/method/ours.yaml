@@ -148,6 +148,8 @@ extras:
     min_gap: 0.15
     # 2 sigma of a fitted object's depth error (0.1 on tune): a nearer move is within it
     min_move: 0.2
+    # off: tune objects 0.316 / 0.288 -> 0.362 / 0.330 m, tune-occluded 0.347 / 0.315 ->
+    # 0.391 / 0.330, PCDR not higher (docs/results.md)
     keep_order: false
   ground_plane:
     # off: on 8 scenes of synth-v3's tuning split it lowered PCDR 80.8 -> 68.3 % and raised the
