@@ -362,7 +362,7 @@ def test_the_new_settings_refuse_values_that_mean_nothing():
 
 
 @pytest.mark.parametrize("case", ["moves to the best", "stays", "person not nearer",
-                                  "masks apart", "min_move", "keep_order"])
+                                  "masks apart", "min_move", "keep_order", "bounded"])
 def test_near_person_tries_depths_just_behind_the_person_at_the_objects_own_size(case):
     """The board at 7 m at its true size (it renders smaller than it is), behind the person
     at 4 m whose mask overlaps its box: near_person tries the person's depth plus each offset
@@ -372,7 +372,8 @@ def test_near_person_tries_depths_just_behind_the_person_at_the_objects_own_size
     from recon.bodies import load_body_model
     from recon.optimize.near_person import search_near_people
 
-    person, board = _surfboard_behind(load_body_model("anny"), start_depth=7.0)
+    person, board = _surfboard_behind(load_body_model("anny"),
+                                      start_depth=9.2 if case == "bounded" else 7.0)
     board.pose.log_s = torch.tensor(0.0)
     if case == "masks apart":
         person.mask = np.zeros_like(person.mask)
@@ -387,7 +388,7 @@ def test_near_person_tries_depths_just_behind_the_person_at_the_objects_own_size
             return float(board.world().mean(0)[2])
 
     energy = (lambda: abs(centroid_depth() - float(c0[2]))) if case == "stays" else \
-        (lambda: abs(centroid_depth() - 4.8))
+        (lambda: abs(centroid_depth() - (4.0 if case == "bounded" else 4.8)))
     min_gap = 0.5 if case == "person not nearer" else 0.15
     min_move = 0.38 if case == "min_move" else 0.0
 
@@ -396,6 +397,10 @@ def test_near_person_tries_depths_just_behind_the_person_at_the_objects_own_size
     moved = search_near_people([person], [board], lambda: (energy(), order()),
                                (0.0, 0.25, 0.5, 0.75), min_gap, min_move,
                                keep_order=case == "keep_order")
+    if case == "bounded":  # from 9.2 m only the candidate 0.75 m behind is within 2x
+        assert moved["o0"] == pytest.approx((z_p + 0.75) / float(c0[2]), rel=1e-6)
+        assert moved["o0"] >= 0.5
+        return
     if case == "keep_order":  # the best candidate that keeps the order: 0.5 m behind
         assert centroid_depth() == pytest.approx(z_p + 0.5, abs=0.02)
         assert moved["o0"] == pytest.approx((z_p + 0.5) / float(c0[2]), rel=1e-6)

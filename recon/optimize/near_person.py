@@ -20,8 +20,14 @@ from collections.abc import Callable
 import torch
 from torch import Tensor
 
+from recon.optimize.occluder_order import MAX_OCCLUDER_PUSH
 from recon.optimize.state import ObjectFit, Person
 from recon.scene import mask_bbox
+
+# an object comes at most this factor nearer (the occluder push's bound the other way): on a
+# COCO photo (000000005586) a racket held by its player at 6.7 m was otherwise moved to 1.3 m,
+# behind a spectator at 1 m whose mask its box overlapped; no synthetic move was over 2x
+MAX_NEAR_FACTOR = MAX_OCCLUDER_PUSH
 
 
 def _boxes_overlap(a: tuple[float, float, float, float] | None,
@@ -54,7 +60,8 @@ def search_near_people(people: list[Person], objects: list[ObjectFit],
     behind a near person, :func:`near_people`) of lowest joint loss, or leave it;
     ``evaluate()``: the joint loss and its depth-order term of the instances where they are
     now. A candidate counts only if it brings the object at least ``min_move`` of its depth
-    nearer (a nearer move is within the fit's own depth error) and, with ``keep_order``, if
+    nearer (a nearer move is within the fit's own depth error), at most MAX_NEAR_FACTOR
+    times nearer, and, with ``keep_order``, if
     its depth-order term is no larger than the object's place's (the masks' order is evidence
     a move must not break). The translation's depth is multiplied by z / z_c (z_c
     the centroid's), which puts the centroid within the object's own offset from its
@@ -71,7 +78,7 @@ def search_near_people(people: list[Person], objects: list[ObjectFit],
             best_ratio = 1.0
             for z in targets:
                 ratio = z / z_c  # the translation's depth times it: the centroid near z
-                if ratio > 1.0 - min_move:
+                if ratio > 1.0 - min_move or ratio < 1.0 / MAX_NEAR_FACTOR:
                     continue
                 o.pose.uvl = _along_ray(uvl, ratio)
                 loss, order = evaluate()
