@@ -60,12 +60,11 @@ def search_near_people(people: list[Person], objects: list[ObjectFit],
     behind a near person, :func:`near_people`) of lowest joint loss, or leave it;
     ``evaluate()``: the joint loss and its depth-order term of the instances where they are
     now. A candidate counts only if it brings the object at least ``min_move`` of its depth
-    nearer (a nearer move is within the fit's own depth error), at most MAX_NEAR_FACTOR
-    times nearer, and, with ``keep_order``, if
-    its depth-order term is no larger than the object's place's (the masks' order is evidence
-    a move must not break). The translation's depth is multiplied by z / z_c (z_c
-    the centroid's), which puts the centroid within the object's own offset from its
-    translation of z. Returns, per object moved, that factor."""
+    nearer (a nearer move is within the fit's own depth error) and at most MAX_NEAR_FACTOR
+    times nearer, and, with ``keep_order``, if its depth-order term is no larger than at the
+    object's place (the masks' order is evidence a move must not break). The translation's
+    depth is multiplied by z / z_c (z_c the centroid's), which puts the centroid within the
+    object's own offset from its translation of z. Returns, per object moved, that factor."""
     moved: dict[str, float] = {}
     with torch.no_grad():
         for o in objects:
