@@ -154,6 +154,12 @@ def _border_edges(edge_keys: wp.array(dtype=wp.int64), coverage: wp.array(dtype=
         edges[slot] = key & _INDEX_MASK
 
 
+def _wrap(tensor: torch.Tensor, dtype=None):
+    """A torch tensor as a warp array descriptor (no copy; the descriptor form skips the
+    ``wp.array`` object, whose construction costs more than a small kernel's run)."""
+    return wp.from_torch(tensor, dtype=dtype, requires_grad=False, return_ctype=True)
+
+
 def _device(tensor: torch.Tensor) -> str:
     return "cpu" if tensor.device.type == "cpu" else f"cuda:{tensor.device.index or 0}"
 
@@ -168,10 +174,10 @@ def rasterize_faces(proj: torch.Tensor, faces: torch.Tensor, face_layer: torch.T
     facing = torch.empty(len(faces), dtype=torch.int32, device=proj.device)
     if len(faces):
         wp.launch(_raster_faces, dim=len(faces), device=device, inputs=[
-            wp.from_torch(proj.contiguous(), dtype=wp.vec3),
-            wp.from_torch(faces.contiguous(), dtype=wp.vec3l),
-            wp.from_torch(face_layer.contiguous()), width, height, float(near),
-            wp.from_torch(keys), wp.from_torch(facing)])
+            _wrap(proj.contiguous(), dtype=wp.vec3),
+            _wrap(faces.contiguous(), dtype=wp.vec3l),
+            _wrap(face_layer.contiguous()), width, height, float(near),
+            _wrap(keys), _wrap(facing)])
     return keys, facing
 
 
@@ -183,11 +189,11 @@ def splat_edges(proj: torch.Tensor, edge_vertices: torch.Tensor, edge_faces: tor
                       device=proj.device)
     if len(edge_vertices):
         wp.launch(_splat_edges, dim=len(edge_vertices), device=_device(proj), inputs=[
-            wp.from_torch(proj.contiguous(), dtype=wp.vec3),
-            wp.from_torch(edge_vertices.contiguous(), dtype=wp.vec2l),
-            wp.from_torch(edge_faces.contiguous(), dtype=wp.vec2l),
-            wp.from_torch(facing), wp.from_torch(face_layer.contiguous()), width, height,
-            float(half_width), wp.from_torch(keys)])
+            _wrap(proj.contiguous(), dtype=wp.vec3),
+            _wrap(edge_vertices.contiguous(), dtype=wp.vec2l),
+            _wrap(edge_faces.contiguous(), dtype=wp.vec2l),
+            _wrap(facing), _wrap(face_layer.contiguous()), width, height,
+            float(half_width), _wrap(keys)])
     return keys
 
 
@@ -202,9 +208,9 @@ def resolve_faces(keys: torch.Tensor, face_offsets: torch.Tensor, num_layers: in
     covered = torch.empty(size, dtype=torch.int64, device=device)
     covered_face = torch.empty(size, dtype=torch.int64, device=device)
     wp.launch(_resolve_faces, dim=size, device=_device(keys), inputs=[
-        wp.from_torch(keys), wp.from_torch(face_offsets.contiguous()), size // num_layers,
-        wp.from_torch(face_id), wp.from_torch(coverage), wp.from_torch(count),
-        wp.from_torch(covered), wp.from_torch(covered_face)])
+        _wrap(keys), _wrap(face_offsets.contiguous()), size // num_layers,
+        _wrap(face_id), _wrap(coverage), _wrap(count),
+        _wrap(covered), _wrap(covered_face)])
     found = int(count[0])
     return face_id, coverage, covered[:found], covered_face[:found]
 
@@ -218,7 +224,7 @@ def border_edges(edge_keys: torch.Tensor, coverage: torch.Tensor, height: int, w
     pixels = torch.empty(size, dtype=torch.int64, device=device)
     edges = torch.empty(size, dtype=torch.int64, device=device)
     wp.launch(_border_edges, dim=size, device=_device(edge_keys), inputs=[
-        wp.from_torch(edge_keys), wp.from_torch(coverage), height, width, radius,
-        wp.from_torch(count), wp.from_torch(pixels), wp.from_torch(edges)])
+        _wrap(edge_keys), _wrap(coverage), height, width, radius,
+        _wrap(count), _wrap(pixels), _wrap(edges)])
     found = int(count[0])
     return pixels[:found], edges[:found]
