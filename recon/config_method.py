@@ -325,6 +325,15 @@ class PersonEvidenceExtra:
 
 
 @dataclass
+class AlongRaysExtra:
+    """Human and joint stages: people move only along their viewing rays (their scale about
+    the camera centre, which keeps their image position); their free 3D translation, through
+    which the coherence terms moved them sideways off the image evidence, is not optimised."""
+
+    enabled: bool = False
+
+
+@dataclass
 class UncertainStepsExtra:
     """Joint stage: who moves is decided by uncertainty. Adam moves each parameter by about
     its learning rate per step, so PHOSA's single rate moves a person at depth z by z x lr
@@ -363,6 +372,7 @@ class Extras:
     person_evidence: PersonEvidenceExtra = field(default_factory=PersonEvidenceExtra)
     short_schedule: ShortScheduleExtra = field(default_factory=ShortScheduleExtra)
     uncertain_steps: UncertainStepsExtra = field(default_factory=UncertainStepsExtra)
+    along_rays: AlongRaysExtra = field(default_factory=AlongRaysExtra)
 
 
 @dataclass

@@ -125,8 +125,16 @@ def human_settings(cfg) -> HumanStageSettings:
         extra["person_scale_weight"] = float(ex.human_scale_prior.weight)
     loss = LossSettings(terms=frozenset(terms), **_loss_base(cfg), **extra)
     iterations, lr = _schedule(cfg, h)
-    return HumanStageSettings(iterations=iterations, lr=lr, optimise=tuple(h.optimise),
+    return HumanStageSettings(iterations=iterations, lr=lr, optimise=_people_dof(cfg, h.optimise),
                               loss=loss, log_every=int(cfg.tracker.log_every))
+
+
+def _people_dof(cfg, optimise) -> tuple[str, ...]:
+    """The people's parameters a stage optimises; ours' along_rays drops their translation
+    (their scale about the camera centre still moves them along their viewing rays)."""
+    if _on(cfg, "along_rays"):
+        return tuple(k for k in optimise if k != "translation")
+    return tuple(optimise)
 
 
 def _schedule(cfg, stage) -> tuple[int, float]:
@@ -212,5 +220,5 @@ def joint_settings(cfg) -> JointStageSettings:
                                 float(ex.near_person.min_move), bool(ex.near_person.keep_order))
     iterations, lr = _schedule(cfg, j)
     return JointStageSettings(iterations=iterations, lr=lr,
-                              optimise_humans=tuple(j.optimise_humans), loss=loss,
+                              optimise_humans=_people_dof(cfg, j.optimise_humans), loss=loss,
                               log_every=int(cfg.tracker.log_every), **steps)

@@ -418,3 +418,34 @@ def test_near_person_tries_depths_just_behind_the_person_at_the_objects_own_size
     assert moved["o0"] == pytest.approx((z_p + 0.75) / float(c0[2]), rel=1e-6)
     assert abs(centroid_depth() - (z_p + 0.75)) < 0.02  # the board's centroid near its t
     assert torch.equal(board.pose.uvl[:2], pixel) and float(board.pose.log_s) == 0.0
+
+
+def test_people_moved_only_by_their_scale_keep_their_image_position():
+    """The board behind the person against the masks, no depth search: with the person's
+    translation free the steps move it in 3D; with its scale alone (ours' along_rays) it
+    moves only along its viewing ray: its origin's pixel is where it was, its depth not."""
+    from recon.bodies import load_body_model
+    from recon.optimize.joint import optimise_joint
+    from recon.pipeline_parts import grids_for_objects, grids_for_people
+
+    model = load_body_model("anny")
+
+    def pixel_and_depth(person) -> tuple[np.ndarray, float]:
+        with torch.no_grad():
+            _, T, _ = person.similarity()
+        T = T.double().numpy()
+        return np.array([CAM.f * T[0] / T[2] + CAM.cx, CAM.f * T[1] / T[2] + CAM.cy]), T[2]
+
+    shifts = {}
+    for optimise in (("translation", "scale"), ("scale",)):
+        person, board = _surfboard_in_front(model)
+        pixel0, z0 = pixel_and_depth(person)
+        settings = joint_settings_with(iterations=40, depth_search=0,
+                                       optimise_humans=optimise)
+        optimise_joint([person], [board], grids_for_people([person], None),
+                       grids_for_objects([board], None), CAM, settings)
+        pixel1, z1 = pixel_and_depth(person)
+        shifts[optimise] = (float(np.linalg.norm(pixel1 - pixel0)), abs(z1 - z0))
+    assert shifts[("scale",)][0] < 1e-3, shifts  # pixels
+    assert shifts[("scale",)][1] > 0.005, shifts  # metres along the ray
+    assert shifts[("translation", "scale")][0] > 0.05, shifts

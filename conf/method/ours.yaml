@@ -46,7 +46,9 @@
 #   Adam steps at twice its rate (the same path length in half the steps);
 # - contact_evidence (recon.extras.contact_evidence): person-object part contacts decided once
 #   from 2D part boxes, masks and the occluder subsets; a pseudo-Huber part-to-part loss on
-#   them replaces PHOSA's centroid terms (inter, inter_part).
+#   them replaces PHOSA's centroid terms (inter, inter_part);
+# - along_rays (recon.stage_settings): people move only along their viewing rays in the human
+#   and joint stages (their image position is evidence), not sideways.
 # The values below were chosen on the earlier re-implementation of the paper (synth-v1 and
 # synth-v2's tuning splits, figures in the comments); on the paper built on PHOSA's release
 # they are kept as they were, not re-tuned.
@@ -207,6 +209,11 @@ extras:
     # all, two jobs side by side), people better in 5 scenes and worse in 1 (001_ho: 0.285 ->
     # 0.467 m), mean 0.293 -> 0.302 m, one person pair colliding (E_H-col 0 -> 7.1 %),
     # objects 0.504 -> 0.497 m. Try it with method.extras.proxy_depth.enabled=true
+    enabled: false
+  along_rays:
+    # people move only along their viewing rays in the human and joint stages (their
+    # translation is not optimised; their scale about the camera centre keeps their image
+    # position); under way: off until measured on the tuning splits
     enabled: false
   uncertain_steps:
     # off: people's joint-stage rates scaled by their depth uncertainty against the objects'
