@@ -76,7 +76,7 @@ BODY_MODELS = ("anny", "smplx")
 INPAINTERS = ("telea", "ns", "biharmonic", "exemplar")
 DEVICES = ("cpu", "cuda", "auto")
 TRACKERS = ("rerun", "none")
-HUMAN_DOF = ("rotation", "translation", "scale")
+HUMAN_DOF = ("rotation", "translation", "ray", "scale")
 # Detections scoring lower are ignored (COCO detector): recon-prepare's --min-score default,
 # and the run's threshold for a scene whose prepare.json names none.
 DEFAULT_MIN_SCORE = 0.5
@@ -244,7 +244,11 @@ def _check_method(m) -> None:
             _check_choice("method.humans.optimise", dof, HUMAN_DOF)
     if m.joint.enabled:
         for dof in m.joint.optimise_humans:
-            _check_choice("method.joint.optimise_humans", dof, ("translation", "scale"))
+            _check_choice("method.joint.optimise_humans", dof, ("translation", "ray", "scale"))
+    for stage, key in (("humans", "optimise"), ("joint", "optimise_humans")):
+        if m[stage].enabled and {"translation", "ray"} <= set(m[stage][key]):
+            raise input_error("config", f"method.{stage}.{key}", list(m[stage][key]),
+                              "'translation' (free) or 'ray' (along the viewing ray), not both")
     if m.humans.enabled or m.joint.enabled:
         _check_weights(m.joint)
     _check_range("method.objects.exemplars", m.objects.exemplars, 1)

@@ -130,10 +130,10 @@ def human_settings(cfg) -> HumanStageSettings:
 
 
 def _people_dof(cfg, optimise) -> tuple[str, ...]:
-    """The people's parameters a stage optimises; ours' along_rays drops their translation
-    (their scale about the camera centre still moves them along their viewing rays)."""
+    """The people's parameters a stage optimises; ours' along_rays turns their free
+    translation into a shift along each one's viewing ray ("ray": the image position kept)."""
     if _on(cfg, "along_rays"):
-        return tuple(k for k in optimise if k != "translation")
+        return tuple("ray" if k == "translation" else k for k in optimise)
     return tuple(optimise)
 
 

@@ -393,15 +393,18 @@ def test_unknown_key_or_wrong_type_is_refused_by_the_schema():
         compose_config(["method.joint.iterations=many"])
 
 
-def test_along_rays_drops_the_peoples_translation_from_both_stages():
-    """Ours' optional along_rays: the human stage optimises rotation and scale, the joint
-    stage scale; off, both keep the paper's translation."""
+def test_along_rays_turns_the_peoples_translation_into_a_shift_along_their_rays():
+    """Ours' optional along_rays: both stages shift people along their rays ("ray") instead
+    of translating them freely; off, both keep the paper's translation; both at once is
+    refused by name."""
     from recon.config import EXTRAS, OPTIONAL_EXTRAS
 
     assert "along_rays" in OPTIONAL_EXTRAS and "along_rays" not in EXTRAS
     off = _settings()
     on = _settings(["method.extras.along_rays.enabled=true"])
     assert "translation" in off.humans.optimise and "translation" in off.joint.optimise_humans
-    assert on.humans.optimise == ("rotation", "scale")
-    assert on.joint.optimise_humans == ("scale",)
+    assert on.humans.optimise == ("rotation", "ray", "scale")
+    assert on.joint.optimise_humans == ("ray", "scale")
     assert on.objects == off.objects
+    with pytest.raises(ReconError, match="method.joint.optimise_humans.*not both"):
+        validate(compose_config(["method.joint.optimise_humans=[translation,ray]"]))

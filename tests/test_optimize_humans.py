@@ -43,6 +43,43 @@ def test_human_stage_removes_a_planted_interpenetration():
     assert record.history["h_collision"][-1] < 0.1 * record.history["h_collision"][0]
 
 
+def test_people_shifted_along_their_rays_part_in_depth_and_keep_their_pixels():
+    """Ours' along_rays in the human stage: two people planted inside each other, only their
+    rotation and a shift along each one's ray free: they end apart, each body origin at the
+    pixel it had (to float rounding), at its own size, the pair's depth gap opened."""
+    from eval import metrics
+    from recon.bodies import load_body_model
+    from recon.pipeline_parts import grids_for_people
+
+    model = load_body_model("anny")
+    people = planted_people(model, gap=0.25)
+
+    def origin_pixel(p: Person) -> np.ndarray:
+        with torch.no_grad():
+            T = p.similarity()[1].double().numpy()
+        return np.array([CAM.f * T[0] / T[2] + CAM.cx, CAM.f * T[1] / T[2] + CAM.cy])
+
+    with torch.no_grad():
+        verts = [p.world("full") for p in people]
+        vis = scene_visibility(render_meshes(verts, [model.faces] * 2, CAM)).instance.numpy()
+    for k, p in enumerate(people):
+        p.mask = vis == k
+    before = [origin_pixel(p) for p in people]
+    gap0 = float(people[1].similarity()[1][2] - people[0].similarity()[1][2])
+    settings = dataclasses.replace(ours_settings().humans, iterations=80, lr=0.02,
+                                   optimise=("rotation", "ray"))
+    optimise_humans(people, grids_for_people(people, None), CAM, settings)
+    with torch.no_grad():
+        scene = Scene(CAM, [Instance(p.id, "human", "person", p.world("full").numpy(),
+                                     p.faces.numpy(), mask=p.mask) for p in people])
+    assert metrics.score_scene(scene)["n_colliding_H"] == 0
+    for p, pixel in zip(people, before, strict=True):
+        assert np.abs(origin_pixel(p) - pixel).max() < 1e-3
+        assert float(p.log_s) == 0.0 and not p.dt.requires_grad
+    gap1 = float(people[1].similarity()[1][2] - people[0].similarity()[1][2])
+    assert abs(gap1) > abs(gap0) + 0.05, (gap0, gap1)
+
+
 def test_human_stage_stops_exactly_when_nothing_can_move(monkeypatch):
     """Two people 1.5 m apart, each seen where it renders: no term pulls, so the first step
     moves nothing and the stage stops there. The full 60 steps (the stop switched off) give

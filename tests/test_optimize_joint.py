@@ -420,32 +420,36 @@ def test_near_person_tries_depths_just_behind_the_person_at_the_objects_own_size
     assert torch.equal(board.pose.uvl[:2], pixel) and float(board.pose.log_s) == 0.0
 
 
-def test_people_moved_only_by_their_scale_keep_their_image_position():
+def test_people_moved_along_their_rays_keep_their_image_position():
     """The board behind the person against the masks, no depth search: with the person's
-    translation free the steps move it in 3D; with its scale alone (ours' along_rays) it
-    moves only along its viewing ray: its origin's pixel is where it was, its depth not."""
+    translation free the steps move it in 3D; shifted along its ray (ours' along_rays) or
+    scaled about the camera centre (PHOSA) it keeps its origin's pixel and moves in depth,
+    the ray shift at the person's own size."""
     from recon.bodies import load_body_model
     from recon.optimize.joint import optimise_joint
     from recon.pipeline_parts import grids_for_objects, grids_for_people
 
     model = load_body_model("anny")
 
-    def pixel_and_depth(person) -> tuple[np.ndarray, float]:
+    def pixel_depth_size(person) -> tuple[np.ndarray, float, float]:
         with torch.no_grad():
-            _, T, _ = person.similarity()
+            _, T, s = person.similarity()
         T = T.double().numpy()
-        return np.array([CAM.f * T[0] / T[2] + CAM.cx, CAM.f * T[1] / T[2] + CAM.cy]), T[2]
+        return (np.array([CAM.f * T[0] / T[2] + CAM.cx, CAM.f * T[1] / T[2] + CAM.cy]), T[2],
+                float(s))
 
-    shifts = {}
-    for optimise in (("translation", "scale"), ("scale",)):
+    moves = {}
+    for optimise in (("translation", "scale"), ("ray",), ("scale",)):
         person, board = _surfboard_in_front(model)
-        pixel0, z0 = pixel_and_depth(person)
+        pixel0, z0, s0 = pixel_depth_size(person)
         settings = joint_settings_with(iterations=40, depth_search=0,
                                        optimise_humans=optimise)
         optimise_joint([person], [board], grids_for_people([person], None),
                        grids_for_objects([board], None), CAM, settings)
-        pixel1, z1 = pixel_and_depth(person)
-        shifts[optimise] = (float(np.linalg.norm(pixel1 - pixel0)), abs(z1 - z0))
-    assert shifts[("scale",)][0] < 1e-3, shifts  # pixels
-    assert shifts[("scale",)][1] > 0.005, shifts  # metres along the ray
-    assert shifts[("translation", "scale")][0] > 0.05, shifts
+        pixel1, z1, s1 = pixel_depth_size(person)
+        moves[optimise] = (float(np.linalg.norm(pixel1 - pixel0)), abs(z1 - z0), s1 / s0)
+    for along in (("ray",), ("scale",)):
+        assert moves[along][0] < 1e-3, moves  # pixels
+        assert moves[along][1] > 0.005, moves  # metres along the ray
+    assert moves[("ray",)][2] == 1.0, moves  # its own size
+    assert moves[("translation", "scale")][0] > 0.05, moves

@@ -28,10 +28,11 @@ from recon.optimize.common import (
 )
 from recon.optimize.joint import weighted_sum
 from recon.optimize.joint_loss import JointEvidence, LossSettings, Pose, joint_loss
-from recon.optimize.state import Person, similarities
+from recon.optimize.state import Person, ray_direction, similarities
 from recon.scene import Camera
 
 HUMAN_DOF = {"rotation": "omega", "translation": "dt", "scale": "log_s"}
+# "ray" (ours' along_rays): a shift of dt along the person's viewing ray, at its own size
 
 
 @dataclass(frozen=True)
@@ -47,10 +48,35 @@ def parameters(people: list[Person], optimise: tuple[str, ...]) -> list[torch.Te
     params = []
     for p in people:
         for key in optimise:
+            if key == "ray":
+                continue  # RayShifts
             t = getattr(p, HUMAN_DOF[key])
             t.requires_grad_(True)
             params.append(t)
     return params
+
+
+class RayShifts:
+    """Ours' along_rays in the human stage: each person's ``dt`` is its value at the start
+    plus ``l * u``, ``u`` the unit ray through its origin then, ``l`` (metres) optimised."""
+
+    def __init__(self, people: list[Person]):
+        self.people = people
+        self.base = [p.dt.detach().clone() for p in people]
+        self.ray = [ray_direction(p) for p in people]
+        self.shift = [torch.zeros((), dtype=p.dt.dtype, device=p.dt.device,
+                                  requires_grad=True) for p in people]
+
+    def apply(self) -> None:
+        """Set every person's dt from the shifts (with gradient to them)."""
+        for p, base, u, shift in zip(self.people, self.base, self.ray, self.shift, strict=True):
+            p.dt = base + shift * u
+
+    def settle(self) -> None:
+        with torch.no_grad():
+            self.apply()
+        for p in self.people:
+            p.dt = p.dt.detach()
 
 
 def people_poses(people: list[Person]) -> list[Pose]:
@@ -66,16 +92,24 @@ def optimise_humans(people: list[Person], grids, camera: Camera, settings: Human
         return record
     ev = JointEvidence(people, [], grids, [], camera, settings.loss, people[0].t0.device)
     params = parameters(people, settings.optimise)
+    rays = RayShifts(people) if "ray" in settings.optimise else None
+    if rays is not None:
+        params += rays.shift
     # foreach: one multi-tensor update for the people's many small parameters (the same
     # update as the per-tensor loop)
     optimiser = torch.optim.Adam(params, lr=settings.lr, foreach=True)
     with Timer() as timer:
         for it in range(settings.iterations):
             optimiser.zero_grad(set_to_none=True)
+            if rays is not None:
+                rays.apply()
             terms = joint_loss(ev, people_poses(people), [])
             total = weighted_sum(terms, stage="humans")
             total.backward()
             optimiser.step()
+            if rays is not None:
+                with torch.no_grad():
+                    rays.apply()  # the state the step left, for the record
             rest = at_rest(params, optimiser)
             record_iteration("humans", it, it + 1 if rest else settings.iterations,
                              settings.log_every, terms, total, params, record, callback,
@@ -84,6 +118,8 @@ def optimise_humans(people: list[Person], grids, camera: Camera, settings: Human
             if rest:  # nothing moves any more: the remaining steps would repeat this one
                 record.meta["at_rest"] = it
                 break
+    if rays is not None:
+        rays.settle()
     for p in params:
         p.requires_grad_(False)
     record.seconds = timer.seconds

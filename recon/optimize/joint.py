@@ -51,10 +51,10 @@ from recon.optimize.joint_loss import (
 from recon.optimize.near_person import search_near_people
 from recon.optimize.occluder_order import push_behind_occluders
 from recon.optimize.pose_search import matrix_to_rot6d, rot6d_to_matrix
-from recon.optimize.state import ObjectFit, Person, Placed
+from recon.optimize.state import ObjectFit, Person, Placed, ray_direction
 from recon.scene import Camera
 
-HUMAN_DOF = ("scale", "translation")
+HUMAN_DOF = ("scale", "translation", "ray")
 
 
 @dataclass(frozen=True)
@@ -193,7 +193,11 @@ class _Parameters:
         self.fixed = [fixed_person_pose(p) for p in people]  # constant here: taken once
         self.s_p = torch.ones(n, device=device, requires_grad="scale" in optimise)
         self.dt = torch.zeros(n, 3, device=device, requires_grad="translation" in optimise)
-        self.tensors = [t for t in (self.s_p, self.dt) if t.requires_grad and n]
+        # ours' along_rays: a shift along each person's viewing ray (through its origin) at
+        # its own size, the ray's direction taken once
+        self.dl = torch.zeros(n, 1, device=device, requires_grad="ray" in optimise)
+        self.ray = torch.stack([ray_direction(p) for p in people]) if n else None
+        self.tensors = [t for t in (self.s_p, self.dt, self.dl) if t.requires_grad and n]
         if objects:
             with torch.no_grad():
                 R0 = torch.stack([o.pose.rotation() for o in objects])
@@ -212,7 +216,7 @@ class _Parameters:
         object parameters last."""
         if sigmas is None or not self.people or not self.objects:
             return [{"params": self.tensors, "lr": lr}]
-        people = [t for t in (self.s_p, self.dt) if t.requires_grad]
+        people = [t for t in (self.s_p, self.dt, self.dl) if t.requires_grad]
         rest = [t for t in self.tensors if all(t is not q for q in people)]
         with torch.no_grad():
             z_o = float(self.t[:, 2].mean())
@@ -225,13 +229,19 @@ class _Parameters:
         return out + [{"params": rest, "lr": lr}]
 
     def poses(self) -> tuple[list[Pose], list[Pose]]:
-        people = [person_pose(p, self.s_p[k], self.dt[k], self.fixed[k])
+        people = [person_pose(p, self.s_p[k], self._shift(k), self.fixed[k])
                   for k, p in enumerate(self.people)]
         objects = []
         if self.objects:
             R = rot6d_to_matrix(self.r6)
             objects = [Pose(R[k], self.t[k], self.s_o[k]) for k in range(len(self.objects))]
         return people, objects
+
+    def _shift(self, k: int) -> torch.Tensor:
+        """Person k's translation in the stage: free (the paper), along its ray, or none."""
+        if self.dl.requires_grad:
+            return self.dt[k] + self.dl[k] * self.ray[k]
+        return self.dt[k]
 
     def meshes(self, ev: JointEvidence) -> dict:
         people, objects = self.poses()
@@ -244,7 +254,7 @@ class _Parameters:
     def write_back(self) -> None:
         with torch.no_grad():
             for k, p in enumerate(self.people):
-                p.dt = (p.dt + self.dt[k]).detach()
+                p.dt = (p.dt + self._shift(k)).detach()
                 p.log_s = (p.log_s + torch.log(self.s_p[k])).detach()
             if not self.objects:
                 return

@@ -65,6 +65,14 @@ class Person:
         return s * v @ R.T + T
 
 
+def ray_direction(p: Person) -> Tensor:
+    """(3,) unit direction from the camera centre through the person's origin now: a shift
+    of ``dt`` along it keeps the origin's pixel (ours' along_rays); no gradient."""
+    with torch.no_grad():
+        offset = p.t0 + p.dt
+        return offset / offset.norm()
+
+
 def similarities(people: list[Person]) -> list[tuple[Tensor, Tensor, Tensor]]:
     """Every person's ``similarity()``, their rotation residuals turned in one batched call."""
     if not people:
