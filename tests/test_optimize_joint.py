@@ -453,3 +453,20 @@ def test_people_moved_along_their_rays_keep_their_image_position():
         assert moves[along][1] > 0.005, moves  # metres along the ray
     assert moves[("ray",)][2] == 1.0, moves  # its own size
     assert moves[("translation", "scale")][0] > 0.05, moves
+
+
+def test_joint_stage_with_people_held_and_no_object_moves_nothing():
+    """optimise_humans=() on a scene of people only: nothing to optimise; the stage takes no
+    step (it used to fail on a loss without a gradient) and leaves the people where they
+    were."""
+    from recon.bodies import load_body_model
+    from recon.optimize.joint import optimise_joint
+    from recon.pipeline_parts import grids_for_people
+
+    people = planted_people(load_body_model("anny"), gap=0.25)
+    before = [p.similarity()[1].clone() for p in people]
+    record = optimise_joint(people, [], grids_for_people(people, None), [], CAM,
+                            joint_settings_with(iterations=20, optimise_humans=()))
+    assert not record.history
+    for p, T in zip(people, before, strict=True):
+        assert torch.equal(p.similarity()[1], T)

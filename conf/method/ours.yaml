@@ -211,9 +211,13 @@ extras:
     # objects 0.504 -> 0.497 m. Try it with method.extras.proxy_depth.enabled=true
     enabled: false
   along_rays:
-    # people move only along their viewing rays in the human and joint stages (their
-    # translation is not optimised; their scale about the camera centre keeps their image
-    # position); under way: off until measured on the tuning splits
+    # off: people shift along their viewing rays at their own size instead of translating
+    # freely, in both stages. synth-v3 tune, 24 scenes: people 0.260 / 0.248 -> 0.260 / 0.234 m
+    # (mean / median; their error across the rays 0.100 -> 0.075 m per person, the
+    # regressor's), objects 0.316 / 0.288 -> 0.300 / 0.296; tune-occluded: people 0.342 /
+    # 0.261 -> 0.369 / 0.263, objects 0.347 / 0.315 -> 0.402 / 0.339 (interval of the mean
+    # difference +0.2 to +13.5 cm), PCDR 84.7 -> 74.3 %, people catastrophes 12 -> 14 of 41:
+    # it loses there (docs/results.md). Try it with method.extras.along_rays.enabled=true
     enabled: false
   uncertain_steps:
     # off: people's joint-stage rates scaled by their depth uncertainty against the objects'

@@ -144,11 +144,13 @@ def optimise_joint(people: list[Person], objects: list[ObjectFit], person_grids,
                 lambda: joint_loss(ev, *state_poses()), settings.depth_search,
                 settings.depth_search_range)
         params = _Parameters(people, objects, settings.optimise_humans, device)
+        # people held (no optimise_humans) and no object: nothing to move, no step
+        steps = settings.iterations if params.tensors else 0
         groups = params.groups(settings.lr, settings.uncertain_steps)
         if settings.uncertain_steps is not None and people and objects:
             record.meta["people_rates"] = [g["lr"] / settings.lr for g in groups[:-1]]
-        optimiser = torch.optim.Adam(groups, lr=settings.lr, foreach=True)
-        for it in range(settings.iterations):
+        optimiser = torch.optim.Adam(groups, lr=settings.lr, foreach=True) if steps else None
+        for it in range(steps):
             optimiser.zero_grad(set_to_none=True)
             terms = joint_loss(ev, *params.poses())
             total = weighted_sum(terms, collision_factor(settings.collision_ramp, it,
