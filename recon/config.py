@@ -70,7 +70,7 @@ EXTRAS = ("pruned_search", "subset_bound", "visible_rotation", "depth_search", "
 # Extras of ours that are switched off until they earn their place on the tuning split (no
 # ablation: `method.extras.<name>.enabled=true` tries one).
 OPTIONAL_EXTRAS = ("ground_plane", "depth_prior", "joint_humans", "proxy_depth",
-                   "short_schedule", "uncertain_steps", "along_rays")
+                   "short_schedule", "uncertain_steps", "along_rays", "occluders_hold")
 DETECTORS = ("colour_key", "coco")
 BODY_MODELS = ("anny", "smplx")
 INPAINTERS = ("telea", "ns", "biharmonic", "exemplar")

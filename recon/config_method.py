@@ -325,6 +325,16 @@ class PersonEvidenceExtra:
 
 
 @dataclass
+class OccludersHoldExtra:
+    """Joint stage: a person removed as an occluder in some object's chosen fit (the object
+    seen through them, behind them) holds its place; the person-object terms move the object,
+    whose depth a fit to what is left of it gives far less well than the regressor gives the
+    person's."""
+
+    enabled: bool = False
+
+
+@dataclass
 class AlongRaysExtra:
     """Human and joint stages: people move only along their viewing rays (their scale about
     the camera centre, which keeps their image position); their free 3D translation, through
@@ -373,6 +383,7 @@ class Extras:
     short_schedule: ShortScheduleExtra = field(default_factory=ShortScheduleExtra)
     uncertain_steps: UncertainStepsExtra = field(default_factory=UncertainStepsExtra)
     along_rays: AlongRaysExtra = field(default_factory=AlongRaysExtra)
+    occluders_hold: OccludersHoldExtra = field(default_factory=OccludersHoldExtra)
 
 
 @dataclass

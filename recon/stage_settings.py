@@ -192,6 +192,8 @@ def joint_settings(cfg) -> JointStageSettings:
                                      float(c.min_visible), bool(c.through))
     if _on(cfg, "collision_ramp"):
         steps["collision_ramp"] = float(ex.collision_ramp.factor)
+    if _on(cfg, "occluders_hold"):
+        steps["hold_occluders"] = True
     if _on(cfg, "uncertain_steps"):
         u = ex.uncertain_steps
         sigmas = (float(u.people_sigma), float(u.object_sigma))

@@ -470,3 +470,29 @@ def test_joint_stage_with_people_held_and_no_object_moves_nothing():
     assert not record.history
     for p, T in zip(people, before, strict=True):
         assert torch.equal(p.similarity()[1], T)
+
+
+def test_occluders_hold_keeps_a_person_the_object_is_seen_through():
+    """The board behind the person against the masks, no depth search: gradient steps move
+    both; with ours' occluders_hold and the person among the board's removed occluders the
+    person stays exactly where it was and the board still comes forward."""
+    from recon.bodies import load_body_model
+    from recon.optimize.joint import optimise_joint
+    from recon.pipeline_parts import grids_for_objects, grids_for_people
+
+    model = load_body_model("anny")
+    moves = {}
+    for hold in (False, True):
+        person, board = _surfboard_in_front(model)
+        board.occluders = ("h0",)
+        z_o = float(board.pose.translation()[2])
+        start = person.similarity()[1].clone()
+        settings = joint_settings_with(iterations=40, depth_search=0, hold_occluders=hold)
+        record = optimise_joint([person], [board], grids_for_people([person], None),
+                                grids_for_objects([board], None), CAM, settings)
+        moves[hold] = (float((person.similarity()[1] - start).norm()),
+                       z_o - float(board.pose.translation()[2]))
+        assert record.meta.get("held", []) == (["h0"] if hold else [])
+    assert moves[False][0] > 0.01, moves
+    assert moves[True][0] == 0.0, moves
+    assert moves[True][1] > 0.03, moves

@@ -219,6 +219,10 @@ extras:
     # difference +0.2 to +13.5 cm), PCDR 84.7 -> 74.3 %, people catastrophes 12 -> 14 of 41:
     # it loses there (docs/results.md). Try it with method.extras.along_rays.enabled=true
     enabled: false
+  occluders_hold:
+    # a person removed as an occluder in an object's chosen fit does not move in the joint
+    # stage; under way: off until measured on the tuning splits
+    enabled: false
   uncertain_steps:
     # off: people's joint-stage rates scaled by their depth uncertainty against the objects'
     # (recon.optimize.joint). synth-v3 tune, 24 scenes (object_sigma 0.2 / 0.1, people_sigma

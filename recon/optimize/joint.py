@@ -79,6 +79,9 @@ class JointStageSettings:
     near_person: tuple[tuple[float, ...], float, float, bool] | None = None
     # ours' uncertain_steps: (people's, objects' relative depth uncertainty); None: off
     uncertain_steps: tuple[float, float] | None = None
+    # ours' occluders_hold: a person removed as an occluder of some object's fit (in front of
+    # it, the object seen through them) does not move in this stage; the object does
+    hold_occluders: bool = False
 
 
 def weighted_sum(terms: dict[str, torch.Tensor], collision: float = 1.0,
@@ -143,7 +146,11 @@ def optimise_joint(people: list[Person], objects: list[ObjectFit], person_grids,
                 people if settings.depth_search_people else [], objects,
                 lambda: joint_loss(ev, *state_poses()), settings.depth_search,
                 settings.depth_search_range)
-        params = _Parameters(people, objects, settings.optimise_humans, device)
+        held = set()
+        if settings.hold_occluders and objects:
+            held = {k for k, p in enumerate(people) if any(p.id in o.occluders for o in objects)}
+            record.meta["held"] = [people[k].id for k in sorted(held)]
+        params = _Parameters(people, objects, settings.optimise_humans, device, held)
         # people held (no optimise_humans) and no object: nothing to move, no step
         steps = settings.iterations if params.tensors else 0
         groups = params.groups(settings.lr, settings.uncertain_steps)
@@ -189,8 +196,9 @@ class _Parameters:
     translation and intrinsic scale, started where the state is."""
 
     def __init__(self, people: list[Person], objects: list[ObjectFit],
-                 optimise: tuple[str, ...], device):
+                 optimise: tuple[str, ...], device, held: set[int] = frozenset()):
         self.people, self.objects = people, objects
+        self.held = held  # people whose parameters get no gradient (they stay put)
         n = len(people)
         self.fixed = [fixed_person_pose(p) for p in people]  # constant here: taken once
         self.s_p = torch.ones(n, device=device, requires_grad="scale" in optimise)
@@ -232,6 +240,8 @@ class _Parameters:
 
     def poses(self) -> tuple[list[Pose], list[Pose]]:
         people = [person_pose(p, self.s_p[k], self._shift(k), self.fixed[k])
+                  if k not in self.held else
+                  person_pose(p, self.s_p[k].detach(), self._shift(k).detach(), self.fixed[k])
                   for k, p in enumerate(self.people)]
         objects = []
         if self.objects:
