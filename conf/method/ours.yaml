@@ -48,7 +48,9 @@
 #   from 2D part boxes, masks and the occluder subsets; a pseudo-Huber part-to-part loss on
 #   them replaces PHOSA's centroid terms (inter, inter_part);
 # - along_rays (recon.stage_settings): people move only along their viewing rays in the human
-#   and joint stages (their image position is evidence), not sideways.
+#   and joint stages (their image position is evidence), not sideways (off);
+# - occluders_hold (recon.optimize.joint): a person an object is seen through holds its place
+#   in the joint stage; the object moves (off).
 # The values below were chosen on the earlier re-implementation of the paper (synth-v1 and
 # synth-v2's tuning splits, figures in the comments); on the paper built on PHOSA's release
 # they are kept as they were, not re-tuned.
@@ -220,8 +222,11 @@ extras:
     # it loses there (docs/results.md). Try it with method.extras.along_rays.enabled=true
     enabled: false
   occluders_hold:
-    # a person removed as an occluder in an object's chosen fit does not move in the joint
-    # stage; under way: off until measured on the tuning splits
+    # off: a person removed as an occluder in an object's chosen fit does not move in the
+    # joint stage (the object does). synth-v3 tune + tune-occluded, 48 scenes: people 0.301 /
+    # 0.249 -> 0.301 / 0.236 m (mean / median), objects 0.334 / 0.314 -> 0.336 / 0.260, PCDR
+    # 79.4 -> 80.9 %; held out: docs/results.md. Try it with
+    # method.extras.occluders_hold.enabled=true
     enabled: false
   uncertain_steps:
     # off: people's joint-stage rates scaled by their depth uncertainty against the objects'
