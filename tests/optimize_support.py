@@ -1,14 +1,17 @@
 """Shared by the optimisation-stage tests: ours' stage settings, a joint-stage settings
-maker, two people planted at a known gap."""
+maker, two people planted at a known gap, a person with a surfboard fitted behind them."""
 
 from __future__ import annotations
 
 import dataclasses
 import functools
+import math
 
+import numpy as np
 import torch
 
 from recon.optimize.state import Person
+from recon.render import render_meshes, scene_visibility
 from recon.scene import Camera
 
 CAM = Camera.default(640, 480)
@@ -49,3 +52,33 @@ def planted_people(model, gap: float) -> list[Person]:
     return people
 
 
+def surfboard_in_front(model, start_depth: float = 4.7):
+    """A person at 4 m and an upright surfboard between them and the camera (3.4 m), with the
+    visible masks of that truth; the board is then placed at ``start_depth`` (default behind
+    the person) with the same projection, as a silhouette fit that got the depth wrong would."""
+    from recon.objects import load_library
+    from recon.optimize.state import ObjectFit, Placed
+
+    person = planted_people(model, gap=0.0)[0]
+    ex = load_library().get("surfboard/shortboard")
+    v = torch.tensor(ex.vertices, dtype=torch.float32)
+    faces = torch.tensor(ex.faces, dtype=torch.int64)
+    R0 = torch.tensor([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])  # long axis up
+    intr = (CAM.f, CAM.cx, CAM.cy)
+    truth = Placed.from_translation(R0, torch.tensor([0.0, 0.3, 3.4]), torch.tensor(0.0), intr)
+    with torch.no_grad():
+        vis = scene_visibility(render_meshes([person.world("full"), truth.apply(v)],
+                                             [person.faces, faces], CAM)).instance.numpy()
+    person.mask = vis == 0
+    k = start_depth / 3.4
+    uvl = truth.uvl.clone()
+    uvl[2] = math.log(start_depth)
+    pose = Placed(R0, torch.zeros(3), uvl, torch.tensor(math.log(k)), intr)
+    parts = {n: torch.tensor(np.asarray(ids)) for n, ids in ex.parts.items()}
+    with torch.no_grad():
+        target = render_meshes([pose.apply(v)], faces, CAM, with_depth=False).coverage[0].numpy()
+    board = ObjectFit(id="o0", category="surfboard", exemplar=ex.name, vertices=v, faces=faces,
+                      part_ids=parts, contacts=dict(ex.contacts), scale_mean=1.0,
+                      scale_std=0.25, pose=pose, target=target, eta=np.ones_like(target),
+                      visible_mask=vis == 1)
+    return person, board
