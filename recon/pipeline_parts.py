@@ -122,7 +122,10 @@ def _grid(vertices: torch.Tensor, faces: torch.Tensor, cache: DiskCache | None) 
     if cache is None:
         data = compute()
     else:
-        key = content_key(v.cpu().numpy(), faces.cpu().numpy(), SDF_RESOLUTION)
+        from recon.stage_cache import stage_code_version
+
+        key = content_key(stage_code_version("sdf"), v.cpu().numpy(), faces.cpu().numpy(),
+                          SDF_RESOLUTION)
         data = cache.get_or_compute("sdf", key, compute)
     as_t = {k: torch.as_tensor(a, dtype=v.dtype, device=v.device) for k, a in data.items()}
     return SDFGrid(as_t["phi"], as_t["lower"], as_t["upper"])
@@ -206,11 +209,12 @@ def _cached_fits(det, exemplars, candidates: list[Candidate], camera, scale_mean
     if cache is None:
         data = compute()
     else:
-        from recon.stage_cache import method_code_version
+        from recon.stage_cache import canonical, parts_key, stage_code_version
 
-        parts = [method_code_version(), det.mask, camera.K, [camera.width, camera.height],
-                 repr(settings),
-                 [e.name for e in exemplars], scale_mean]
+        parts = [stage_code_version("object_fits"), det.mask, camera.K,
+                 [camera.width, camera.height], canonical(settings), scale_mean]
+        for e in exemplars:  # arrays as top-level parts: their bytes are hashed
+            parts += [e.name, e.vertices, e.faces, *parts_key(e.parts), canonical(e.contacts)]
         for c in candidates:
             parts += [list(c.subset), c.target, c.eta if c.eta is not None else "none"]
         hits = cache.hits

@@ -14,11 +14,13 @@ so its time is never taken for the stage's.
 
 from __future__ import annotations
 
+import ast
 import dataclasses
 import hashlib
+import importlib.util
 import json
 from collections.abc import Callable
-from functools import lru_cache
+from functools import cache, lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -30,12 +32,17 @@ from recon.optimize.state import ObjectFit, Person
 
 _PERSON_PARAMS = ("omega", "dt", "log_s")
 _METHOD_CODE = ("optimize", "losses", "render", "perception", "bodies", "objects", "extras")
+# the module each cached stage runs: its result depends on the sources that module imports,
+# directly or not (its import closure inside ``recon``), and on nothing else but its inputs
+STAGE_MODULES = {"humans": "recon.optimize.humans", "joint": "recon.optimize.joint",
+                 "object_fits": "recon.optimize.objects", "sdf": "recon.losses.sdf",
+                 "inpaint": "recon.perception.inpaint"}
 
 
 @lru_cache(maxsize=1)
 def method_code_version() -> str:
-    """A hash of the sources a stage's result depends on: a cached result made by other code
-    is never reused."""
+    """A hash of every source a method's result can depend on (the code version an imported
+    job records)."""
     import recon
 
     base = Path(recon.__file__).parent
@@ -45,11 +52,103 @@ def method_code_version() -> str:
         h.update(str(f.relative_to(base)).encode())
         h.update(f.read_bytes())
     return h.hexdigest()[:16]
+
+
+def _module_file(base: Path, top: str, name: str) -> Path | None:
+    """The source of module ``<top>.<...>`` under ``base`` (a package's ``__init__.py``), None
+    for a module of another package."""
+    parts = name.split(".")
+    if parts[0] != top:
+        return None
+    path = base.joinpath(*parts[1:])
+    if path.with_suffix(".py").is_file():
+        return path.with_suffix(".py")
+    if (path / "__init__.py").is_file():
+        return path / "__init__.py"
+    return None
+
+
+def _imported(source: Path, name: str, is_package: bool) -> set[str]:
+    """The modules a source imports anywhere in it (inside functions too); ``from a import b``
+    names both ``a`` and ``a.b`` (the second counts only when it is a module)."""
+    out: set[str] = set()
+    for node in ast.walk(ast.parse(source.read_text(), str(source))):
+        if isinstance(node, ast.Import):
+            out.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:  # relative: resolved against this module's package
+                package = name.split(".")
+                package = package[:len(package) - node.level + (1 if is_package else 0)]
+                module = ".".join(package + ([node.module] if node.module else []))
+            else:
+                module = node.module or ""
+            out.add(module)
+            out.update(f"{module}.{alias.name}" for alias in node.names)
+    return out
+
+
+@cache
+def import_closure(root: str, base: Path | None = None) -> tuple[Path, ...]:
+    """The sources of ``root``'s top package (under ``base``; default: where it is installed)
+    that module ``root`` runs: itself, what it imports (found by reading the sources, not by
+    importing them), transitively, and the ``__init__.py`` of every package on the way (their
+    bytes; what a package's ``__init__`` imports is followed only when something imports from
+    the package itself)."""
+    top = root.split(".")[0]
+    if base is None:
+        spec = importlib.util.find_spec(top)
+        base = Path(next(iter(spec.submodule_search_locations)))
+    seen: dict[str, Path] = {}
+    todo = [root]
+    while todo:
+        name = todo.pop()
+        if name in seen:
+            continue
+        source = _module_file(base, top, name)
+        if source is None:
+            continue
+        seen[name] = source
+        todo.extend(_imported(source, name, source.name == "__init__.py"))
+    files = set(seen.values())
+    for name in list(seen):
+        parts = name.split(".")
+        for k in range(1, len(parts)):
+            init = base.joinpath(*parts[1:k], "__init__.py")
+            if init.is_file():
+                files.add(init)
+    return tuple(sorted(files))
+
+
+@cache
+def stage_code_version(stage: str) -> str:
+    """A hash of the sources stage ``stage`` runs (``STAGE_MODULES``) and of this module: a
+    cached result made by other code is never reused, and an edit elsewhere (e.g. to the
+    joint stage) keeps the other stages' results (e.g. the object fits)."""
+    import recon
+
+    base = Path(recon.__file__).parent
+    h = hashlib.sha256(stage.encode())
+    for f in sorted({*import_closure(STAGE_MODULES[stage]), Path(__file__).resolve()}):
+        h.update(str(f.resolve().relative_to(base.resolve())).encode() + b"\0")
+        h.update(f.read_bytes() + b"\0")
+    return h.hexdigest()[:16]
+
+
 _OBJECT_PARAMS = ("omega", "uvl", "log_s")
+
+
+def parts_key(parts: dict) -> list:
+    """Part name, vertex ids (an array), ... flat: ``content_key`` hashes an array's bytes
+    only where it is a top-level part (nested ones go through ``str``, which elides)."""
+    out: list = []
+    for name, ids in sorted(parts.items()):
+        out += [name, ids.cpu().numpy() if torch.is_tensor(ids) else np.asarray(ids)]
+    return out
 
 
 def _person_key(p: Person) -> list:
     return [p.id, p.body_full.detach().cpu().numpy(), p.body_proxy.detach().cpu().numpy(),
+            p.faces.cpu().numpy(), p.proxy_faces.cpu().numpy(), *parts_key(p.part_ids),
             p.R0.cpu().numpy(), p.t0.cpu().numpy(),
             *[getattr(p, k).detach().cpu().numpy() for k in _PERSON_PARAMS],
             p.mask if p.mask is not None else "no mask", p.scale_ref]
@@ -57,7 +156,8 @@ def _person_key(p: Person) -> list:
 
 def _object_key(o: ObjectFit) -> list:
     pose = o.pose
-    return [o.exemplar, o.vertices.cpu().numpy(), pose.R0.cpu().numpy(),
+    return [o.exemplar, o.category, o.vertices.cpu().numpy(), o.faces.cpu().numpy(),
+            *parts_key(o.part_ids), canonical(o.contacts), o.extent, pose.R0.cpu().numpy(),
             *[getattr(pose, k).detach().cpu().numpy() for k in _OBJECT_PARAMS],
             o.target, o.eta, o.visible_mask, o.scale_mean, o.scale_std, list(o.occluders)]
 
@@ -82,7 +182,7 @@ def canonical(value) -> str:
 
 def stage_key(name: str, people: list[Person], objects: list[ObjectFit], camera,
               settings) -> str:
-    parts: list = [name, method_code_version(), camera.K, [camera.width, camera.height],
+    parts: list = [name, stage_code_version(name), camera.K, [camera.width, camera.height],
                    canonical(settings)]
     for p in people:
         parts += _person_key(p)

@@ -26,8 +26,13 @@ from recon.optimize.common import (
     at_rest,
     record_iteration,
 )
-from recon.optimize.joint import weighted_sum
-from recon.optimize.joint_loss import JointEvidence, LossSettings, Pose, joint_loss
+from recon.optimize.joint_loss import (
+    JointEvidence,
+    LossSettings,
+    Pose,
+    joint_loss,
+    weighted_sum,
+)
 from recon.optimize.state import Person, ray_direction, similarities
 from recon.scene import Camera
 

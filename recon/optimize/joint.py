@@ -34,7 +34,6 @@ from recon.optimize.common import (
     at_rest,
     loss_camera,
     record_iteration,
-    weighted_total,
 )
 from recon.optimize.depth_search import search_depths
 from recon.optimize.joint_loss import (
@@ -47,6 +46,7 @@ from recon.optimize.joint_loss import (
     log_depths,
     object_pose,
     person_pose,
+    weighted_sum,
 )
 from recon.optimize.near_person import search_near_people
 from recon.optimize.occluder_order import push_behind_occluders
@@ -82,14 +82,6 @@ class JointStageSettings:
     # ours' occluders_hold: a person removed as an occluder of some object's fit (in front of
     # it, the object seen through them) does not move in this stage; the object does
     hold_occluders: bool = False
-
-
-def weighted_sum(terms: dict[str, torch.Tensor], collision: float = 1.0,
-                 stage: str = "joint") -> torch.Tensor:
-    """The loss: the sum of the (already weighted) terms, collision terms times ``collision``;
-    raises naming a term that is not finite, or when there is none."""
-    return weighted_total(terms, {k: collision if k in COLLISION_TERMS else 1.0 for k in terms},
-                          stage)
 
 
 def optimise_joint(people: list[Person], objects: list[ObjectFit], person_grids, object_grids,

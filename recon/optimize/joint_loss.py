@@ -55,7 +55,7 @@ from recon.losses import (
     scene_collision,
     silhouette_l2,
 )
-from recon.optimize.common import observed_map, resample_mask, square_crop
+from recon.optimize.common import observed_map, resample_mask, square_crop, weighted_total
 from recon.optimize.state import ObjectFit, Person
 from recon.render import RenderSettings, render_meshes
 from recon.scene import Camera, mask_bbox
@@ -63,6 +63,14 @@ from recon.scene import Camera, mask_bbox
 TERMS = ("sil", "depth", "inter", "inter_part", "scale", "scale_person", "h_collision",
          "ho_collision", "h_interaction", "depth_prior", "reprojection", "ground", "contact")
 COLLISION_TERMS = ("h_collision", "ho_collision")
+
+
+def weighted_sum(terms: dict[str, torch.Tensor], collision: float = 1.0,
+                 stage: str = "joint") -> torch.Tensor:
+    """The loss: the sum of the (already weighted) terms, collision terms times ``collision``;
+    raises naming a term that is not finite, or when there is none."""
+    return weighted_total(terms, {k: collision if k in COLLISION_TERMS else 1.0 for k in terms},
+                          stage)
 
 
 @dataclass(frozen=True)

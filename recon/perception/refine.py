@@ -105,7 +105,10 @@ def _inpaint_cached(crop: np.ndarray, hole: np.ndarray, inpainter: Inpainter,
 
     if cache is None:
         return compute()["image"]
-    key = content_key(crop, hole, inpainter.name, inpainter.params)
+    from recon.stage_cache import stage_code_version
+
+    key = content_key(stage_code_version("inpaint"), crop, hole, inpainter.name,
+                      inpainter.params)
     return cache.get_or_compute(CACHE_NAMESPACE, key, compute)["image"]
 
 
