@@ -3,7 +3,9 @@
 Prints medians (min/max) over ``--repeats`` runs after warm-up, for 1 and 2 torch threads:
 silhouettes + depth maps of all six meshes, forward + backward to per-mesh translation,
 rotation and scale, at 256 and 128 px; the hard-visibility pass alone (the floor); the same
-with low-res body proxies; and a shaded 512 px picture.
+with low-res body proxies; one object's 64 px silhouette crop forward + backward (what the
+joint stage's ``sil`` term renders per object per step, dominated by per-call overhead); and a
+shaded 512 px picture.
 
     ANNY_CACHE_DIR=$HOME/.cache/anny .venv/bin/python benchmarks/render.py --repeats 10
 """
@@ -21,6 +23,7 @@ import roma
 import torch
 import trimesh
 
+from recon.optimize.common import square_crop
 from recon.render import RenderSettings, render_meshes, shade
 from recon.render.hard import backend_name
 from recon.scene import Camera
@@ -124,6 +127,31 @@ class PoseFit:
                           with_silhouette=False)
 
 
+class CropFit:
+    """The joint stage's silhouette term for one object: the square crop camera around its
+    image box (PHOSA's ``silhouette_resolution`` 64 px), silhouette only, L2 to a target,
+    backward to its translation."""
+
+    def __init__(self, vertices: torch.Tensor, faces: torch.Tensor, camera: Camera,
+                 size: int = 64):
+        with torch.no_grad():
+            uv = vertices @ torch.as_tensor(camera.K, dtype=torch.float32).T
+            uv = uv[:, :2] / uv[:, 2:]
+        box = (*uv.min(0).values.tolist(), *uv.max(0).values.tolist())
+        self.crop = square_crop([box], 0.3, camera, size)
+        self.vertices, self.faces = vertices, faces
+        self.translation = torch.zeros(3, requires_grad=True)
+        with torch.no_grad():
+            self.target = render_meshes([vertices + torch.tensor([0.02, 0.0, 0.0])], faces,
+                                        self.crop, with_depth=False).silhouette
+
+    def step(self) -> None:
+        out = render_meshes([self.vertices + self.translation], self.faces, self.crop,
+                            with_depth=False)
+        (out.silhouette - self.target).square().sum().backward()
+        self.translation.grad = None
+
+
 def shaded_timings(vertices: list[torch.Tensor], faces: list[torch.Tensor], camera: Camera,
                    repeats: int) -> None:
     numpy_v = [v.numpy() for v in vertices]  # as scene meshes come
@@ -165,6 +193,8 @@ def main() -> None:
             proxy_fit = PoseFit(proxies, proxy_faces, object_vertices, object_faces, camera)
             print(f"{size}px proxies fwd+bwd         "
                   f"{summary(timed(proxy_fit.step, args.repeats))}")
+        crop = CropFit(object_vertices[0], object_faces[0], image_camera)
+        print(f"64px object crop sil fwd+bwd   {summary(timed(crop.step, args.repeats))}")
         shaded_timings(full_v, full_f, image_camera.scaled_to(512), args.repeats)
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"\npeak resident memory: {peak:.0f} MiB")
