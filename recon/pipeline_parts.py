@@ -29,6 +29,7 @@ __all__ = ["StageSettings", "build_people", "detect", "fit_objects", "grids_for_
            "grids_for_people", "match_people", "stage_settings", "to_scene"]
 
 log = logging.getLogger(__name__)
+_NOTES_SAID: set[str] = set()  # notes logged at INFO once already
 SDF_RESOLUTION = 32
 def inpainter_params(occ) -> dict:
     """The occlusion group's settings the chosen inpainter takes (the radius: OpenCV's)."""
@@ -157,7 +158,11 @@ def _candidates(inp, detections, k, settings: StageSettings, cache, tracker) -> 
     crop = square_crop_box(det.bbox, det.mask.shape, 0.3)
     redetect = redetector_for(settings.detector, det, crop)
     if redetect.note is not None:
-        log.info("%s: object %d: %s", inp.name, k, redetect.note)
+        # the same note for every object of every scene: said once per process at INFO
+        said = redetect.note in _NOTES_SAID
+        log.log(logging.DEBUG if said else logging.INFO, "%s: object %d: %s%s", inp.name, k,
+                redetect.note, "" if said else " (said once; every object alike)")
+        _NOTES_SAID.add(redetect.note)
         if tracker is not None:
             tracker.log_text(f"objects/obj{k}/redetection", redetect.note,
                              static=True)
