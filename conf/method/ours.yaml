@@ -71,6 +71,9 @@ extras:
     enabled: true
     humans_depth: 300.0
     h_depth: 10.0
+    # synth-v3 tune + tune-occluded, 48 scenes (method.extras.pair_depth.ho_depth=3 / 30):
+    # people 0.301 / 0.249 m (mean / median) -> 0.307 / 0.256 / 0.323 / 0.280, objects 0.334
+    # / 0.314 -> 0.397 / 0.348 / 0.374 / 0.320: 10 is the best of the three
     ho_depth: 10.0
   collision_ramp:
     enabled: true
@@ -78,6 +81,9 @@ extras:
   reprojection:
     enabled: true
     humans: 50.0
+    # synth-v3 tune + tune-occluded, 48 scenes (method.extras.reprojection.joint=1000,10000):
+    # people 0.301 / 0.249 m (mean / median) -> 0.302 / 0.248 and 0.307 / 0.257, objects 0.334
+    # / 0.314 -> 0.337 / 0.302 and 0.334 / 0.297, E_H-depth 2.3 -> 24.9 and 36.5 %: kept at 50
     joint: 50.0
   human_scale_prior:
     enabled: true
