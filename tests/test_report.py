@@ -138,10 +138,13 @@ def test_timings_per_job_stage_and_scene(built):
     assert row(text, "s2", "## Timings") == ["s2", "3", "4", "4", "ours / no_depth / τ=0.3"]
 
 
-def test_losses_are_averaged_over_the_iterations_every_scene_reached():
+def test_losses_are_averaged_with_a_stage_at_rest_holding_its_last_value():
+    # the second scene's stage stopped at rest after two steps: its 0.0 holds
     curves = average_curves("joint", [{"a": [4.0, 2.0, 1.0], "b": []}, {"a": [2.0, 0.0]}])
     assert list(curves.terms) == ["a"] and curves.drawable() == ["a"]
-    np.testing.assert_allclose(curves.terms["a"], [3.0, 1.0])
+    np.testing.assert_allclose(curves.terms["a"], [3.0, 1.0, 0.5])
+    once = average_curves("humans", [{"total": [5.0]}, {"total": [3.0, 2.0, 1.0, 1.0]}])
+    np.testing.assert_allclose(once.terms["total"], [4.0, 3.5, 3.0, 3.0])
 
 
 def test_the_representative_job_is_full_at_the_tau_nearest_the_default(built):

@@ -158,8 +158,9 @@ def _loss_section(job: Job | None, folder: Path, files: list[Path],
         return "\n".join(text + ["No job finished with results.", ""])
     histories = plots.read_stage_histories(job, problems)
     text += [f"From job `{job.name}` ({job.label}): each term averaged over the job's ok scenes "
-             "at each iteration (up to the fewest iterations any of them ran); one colour per "
-             "term (total in black); log y axis clipped 6 decades below the largest value "
+             "at each iteration (a scene whose stage stopped at rest holds its last value); "
+             "one colour per term (total in black); log y axis clipped 6 decades below the "
+             "largest value "
              "(points under it drawn on the floor as ▽, counted in the title); values ≤ 0 not "
              "drawn.", ""]
     quiet = []

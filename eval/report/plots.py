@@ -167,13 +167,19 @@ def read_stage_histories(job: Job, problems: list[str]) -> dict[str, list[dict[s
 
 
 def average_curves(stage: str, histories: list[dict[str, list]]) -> StageCurves:
-    """Mean of each term over the scenes that have it, over the iterations they all reached."""
+    """Mean of each term over the scenes that have it, at every iteration of the longest run.
+
+    Within a job every scene's stage has the same number of steps; a shorter history is a
+    stage that stopped at rest (every later step would repeat its last one), so it holds its
+    last value. (Cutting every run to the shortest drew a stage that one scene ended at once —
+    people apart and in order — as a single point.)"""
     terms: dict[str, np.ndarray] = {}
     for term in sorted({t for h in histories for t in h}):
         runs = [np.asarray(h[term], dtype=float) for h in histories if len(h.get(term, ())) > 0]
         if runs:
-            length = min(len(r) for r in runs)
-            terms[term] = np.mean([r[:length] for r in runs], axis=0)
+            length = max(len(r) for r in runs)
+            terms[term] = np.mean([np.pad(r, (0, length - len(r)), mode="edge") for r in runs],
+                                  axis=0)
     return StageCurves(stage, terms, sum(bool(h) for h in histories))
 
 
