@@ -140,6 +140,15 @@ def grids_for_objects(objects: list[ObjectFit], cache) -> list[SDFGrid]:
     return [_grid(o.vertices, o.faces, cache) for o in objects]
 
 
+def first_time(note: str) -> bool:
+    """True the first time this process sees ``note``: a note that is the same for every
+    object of every scene (e.g. the re-detector's) is logged at INFO once, then at DEBUG."""
+    if note in _NOTES_SAID:
+        return False
+    _NOTES_SAID.add(note)
+    return True
+
+
 def _candidates(inp, detections, k, settings: StageSettings, cache, tracker) -> list[Candidate]:
     from recon.perception import make_inpainter, no_occlusion_indicator, refine_object_masks
 
@@ -158,11 +167,9 @@ def _candidates(inp, detections, k, settings: StageSettings, cache, tracker) -> 
     crop = square_crop_box(det.bbox, det.mask.shape, 0.3)
     redetect = redetector_for(settings.detector, det, crop)
     if redetect.note is not None:
-        # the same note for every object of every scene: said once per process at INFO
-        said = redetect.note in _NOTES_SAID
-        log.log(logging.DEBUG if said else logging.INFO, "%s: object %d: %s%s", inp.name, k,
-                redetect.note, "" if said else " (said once; every object alike)")
-        _NOTES_SAID.add(redetect.note)
+        first = first_time(redetect.note)
+        log.log(logging.INFO if first else logging.DEBUG, "%s: object %d: %s%s", inp.name, k,
+                redetect.note, " (said once; every object alike)" if first else "")
         if tracker is not None:
             tracker.log_text(f"objects/obj{k}/redetection", redetect.note,
                              static=True)

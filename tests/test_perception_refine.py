@@ -207,3 +207,12 @@ def test_file_only_detections_are_re_segmented_by_the_box_prompted_segmenter():
         plain = iou(result.subsets[0].refined_mask, painted.amodal[0])
         refined = iou(result.subsets[1].refined_mask, painted.amodal[0])
         assert refined > plain + 0.05, (name, plain, refined)
+
+
+def test_a_note_alike_for_every_object_is_said_once_per_process():
+    from recon.pipeline_parts import first_time
+
+    note = "a note no other test uses: every object alike"
+    assert first_time(note) is True
+    assert first_time(note) is False and first_time(note) is False
+    assert first_time(note + " (another)") is True
