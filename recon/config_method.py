@@ -329,9 +329,14 @@ class OccludersHoldExtra:
     """Joint stage: a person removed as an occluder in some object's chosen fit (the object
     seen through them, behind them) holds its place; the person-object terms move the object,
     whose depth a fit to what is left of it gives far less well than the regressor gives the
-    person's."""
+    person's. ``rate: uncertain`` slows such a person instead of holding it: it takes the
+    fraction people_sigma z_p / (object_sigma z_o) of PHOSA's step (the two depth
+    uncertainties in metres; the least over the objects seen through it, at most 1)."""
 
     enabled: bool = False
+    rate: str = "hold"  # hold (rate 0) | uncertain
+    people_sigma: float = 0.06  # a regressed person's relative depth uncertainty
+    object_sigma: float = 0.1  # a fitted object's (tune: |z/z_true - 1| mean 0.11)
 
 
 @dataclass

@@ -193,7 +193,17 @@ def joint_settings(cfg) -> JointStageSettings:
     if _on(cfg, "collision_ramp"):
         steps["collision_ramp"] = float(ex.collision_ramp.factor)
     if _on(cfg, "occluders_hold"):
+        h = ex.occluders_hold
         steps["hold_occluders"] = True
+        if str(h.rate) not in ("hold", "uncertain"):
+            raise ReconError(f"method.extras.occluders_hold.rate: {h.rate!r}; expected hold "
+                             "or uncertain")
+        if str(h.rate) == "uncertain":
+            sigmas = (float(h.people_sigma), float(h.object_sigma))
+            if not min(sigmas) > 0:
+                raise ReconError(f"method.extras.occluders_hold people_sigma / object_sigma: "
+                                 f"{sigmas[0]} / {sigmas[1]}; expected positive numbers")
+            steps["occluder_sigmas"] = sigmas
     if _on(cfg, "uncertain_steps"):
         u = ex.uncertain_steps
         sigmas = (float(u.people_sigma), float(u.object_sigma))

@@ -119,3 +119,44 @@ def test_occluders_hold_keeps_a_person_the_object_is_seen_through():
     assert moves[False][0] > 0.01, moves
     assert moves[True][0] == 0.0, moves
     assert moves[True][1] > 0.03, moves
+
+
+def test_occluders_slowed_by_their_depth_uncertainty():
+    """occluders_hold with ``rate: uncertain``: the person the board is seen through takes
+    sigma_p z_p / (sigma_o z_o) of PHOSA's step (recorded), so it moves, by less than when
+    free, and the board still comes forward; a person no object is seen through keeps rate 1."""
+    from recon.bodies import load_body_model
+    from recon.optimize.joint import occluder_rates, optimise_joint
+    from recon.pipeline_parts import grids_for_objects, grids_for_people
+
+    model = load_body_model("anny")
+    person, board = surfboard_in_front(model)
+    assert occluder_rates([person], [board], (0.06, 0.1)) == {}  # not an occluder yet
+    board.occluders = ("h0",)
+    with torch.no_grad():
+        z_p = float(person.world("proxy").mean(0)[2])
+    z_o = float(board.pose.translation()[2])
+    expected = 0.06 * z_p / (0.1 * z_o)
+    assert 0.0 < expected < 1.0
+    assert occluder_rates([person], [board], (0.06, 0.1)) == {0: pytest.approx(expected)}
+    assert occluder_rates([person], [board], (1.0, 0.01)) == {0: 1.0}  # at most PHOSA's
+    assert occluder_rates([person], [board], None) == {0: 0.0}
+    moves = {}
+    for sigmas in (None, (0.06, 0.1)):
+        person, board = surfboard_in_front(model)
+        board.occluders = ("h0",) if sigmas else ()
+        start = person.similarity()[1].clone()
+        z_start = float(board.pose.translation()[2])
+        settings = joint_settings_with(iterations=40, depth_search=0,
+                                       hold_occluders=sigmas is not None,
+                                       occluder_sigmas=sigmas)
+        record = optimise_joint([person], [board], grids_for_people([person], None),
+                                grids_for_objects([board], None), CAM, settings)
+        moves[sigmas] = (float((person.similarity()[1] - start).norm()),
+                         z_start - float(board.pose.translation()[2]))
+        if sigmas:
+            assert record.meta["occluder_rates"] == {"h0": pytest.approx(expected)}
+            assert record.meta["held"] == []
+    (person_free, _), (person_slow, board_slow) = moves[None], moves[(0.06, 0.1)]
+    assert 0.0 < person_slow < person_free, moves
+    assert board_slow > 0.03, moves

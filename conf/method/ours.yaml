@@ -232,8 +232,12 @@ extras:
     # joint stage (the object does). synth-v3 tune + tune-occluded, 48 scenes: people 0.301 /
     # 0.249 -> 0.301 / 0.236 m (mean / median), objects 0.334 / 0.314 -> 0.336 / 0.260, PCDR
     # 79.4 -> 80.9 %; held out: docs/results.md. Try it with
-    # method.extras.occluders_hold.enabled=true
+    # method.extras.occluders_hold.enabled=true; rate: uncertain slows such a person to
+    # people_sigma z_p / (object_sigma z_o) of PHOSA's step instead of holding it
     enabled: false
+    rate: hold
+    people_sigma: 0.06
+    object_sigma: 0.1
   uncertain_steps:
     # off: people's joint-stage rates scaled by their depth uncertainty against the objects'
     # (recon.optimize.joint). synth-v3 tune, 24 scenes (object_sigma 0.2 / 0.1, people_sigma

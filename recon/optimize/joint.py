@@ -82,6 +82,9 @@ class JointStageSettings:
     # ours' occluders_hold: a person removed as an occluder of some object's fit (in front of
     # it, the object seen through them) does not move in this stage; the object does
     hold_occluders: bool = False
+    # with hold_occluders: (people's, objects' relative depth uncertainty) to slow such a
+    # person instead of holding it (``occluder_rates``); None: held (rate 0)
+    occluder_sigmas: tuple[float, float] | None = None
 
 
 def optimise_joint(people: list[Person], objects: list[ObjectFit], person_grids, object_grids,
@@ -138,11 +141,13 @@ def optimise_joint(people: list[Person], objects: list[ObjectFit], person_grids,
                 people if settings.depth_search_people else [], objects,
                 lambda: joint_loss(ev, *state_poses()), settings.depth_search,
                 settings.depth_search_range)
-        held = set()
+        rates: dict[int, float] = {}
         if settings.hold_occluders and objects:
-            held = {k for k, p in enumerate(people) if any(p.id in o.occluders for o in objects)}
-            record.meta["held"] = [people[k].id for k in sorted(held)]
-        params = _Parameters(people, objects, settings.optimise_humans, device, held)
+            rates = occluder_rates(people, objects, settings.occluder_sigmas)
+            record.meta["held"] = [people[k].id for k in sorted(rates) if rates[k] == 0.0]
+            if settings.occluder_sigmas is not None:
+                record.meta["occluder_rates"] = {people[k].id: r for k, r in sorted(rates.items())}
+        params = _Parameters(people, objects, settings.optimise_humans, device, rates)
         # people held (no optimise_humans) and no object: nothing to move, no step
         steps = settings.iterations if params.tensors else 0
         groups = params.groups(settings.lr, settings.uncertain_steps)
@@ -172,6 +177,28 @@ def optimise_joint(people: list[Person], objects: list[ObjectFit], person_grids,
     return record
 
 
+def occluder_rates(people: list[Person], objects: list[ObjectFit],
+                   sigmas: tuple[float, float] | None) -> dict[int, float]:
+    """Each person some object is seen through (among its fit's removed occluders): the
+    fraction of PHOSA's step it takes. Without ``sigmas`` 0 (held); with (sigma_p, sigma_o)
+    the ratio of the two depth uncertainties in metres, sigma_p z_p / (sigma_o z_o), least
+    over the objects seen through it, at most 1: the pair's push moves each by its share of
+    what neither's evidence pins down."""
+    out: dict[int, float] = {}
+    with torch.no_grad():
+        for k, p in enumerate(people):
+            behind = [o for o in objects if p.id in o.occluders]
+            if not behind:
+                continue
+            if sigmas is None:
+                out[k] = 0.0
+                continue
+            z_p = float(p.world("proxy").mean(0)[2])
+            out[k] = min(1.0, min(sigmas[0] * z_p / (sigmas[1] * float(o.pose.translation()[2]))
+                                  for o in behind))
+    return out
+
+
 def ground_meta(rec: GroundRecord) -> dict:
     """The plane (normal, camera height, pitch and roll in degrees), each instance's decision
     and each move, for the stage record."""
@@ -188,9 +215,10 @@ class _Parameters:
     translation and intrinsic scale, started where the state is."""
 
     def __init__(self, people: list[Person], objects: list[ObjectFit],
-                 optimise: tuple[str, ...], device, held: set[int] = frozenset()):
+                 optimise: tuple[str, ...], device, rates: dict[int, float] | None = None):
         self.people, self.objects = people, objects
-        self.held = held  # people whose parameters get no gradient (they stay put)
+        # person k moves by rates[k] of its parameters' change (0: held, no gradient)
+        self.rates = dict(rates or {})
         n = len(people)
         self.fixed = [fixed_person_pose(p) for p in people]  # constant here: taken once
         self.s_p = torch.ones(n, device=device, requires_grad="scale" in optimise)
@@ -231,9 +259,7 @@ class _Parameters:
         return out + [{"params": rest, "lr": lr}]
 
     def poses(self) -> tuple[list[Pose], list[Pose]]:
-        people = [person_pose(p, self.s_p[k], self._shift(k), self.fixed[k])
-                  if k not in self.held else
-                  person_pose(p, self.s_p[k].detach(), self._shift(k).detach(), self.fixed[k])
+        people = [person_pose(p, self._scale(k), self._shift(k), self.fixed[k])
                   for k, p in enumerate(self.people)]
         objects = []
         if self.objects:
@@ -241,11 +267,21 @@ class _Parameters:
             objects = [Pose(R[k], self.t[k], self.s_o[k]) for k in range(len(self.objects))]
         return people, objects
 
+    def _scale(self, k: int) -> torch.Tensor:
+        """Person k's scale about the camera centre in the stage, at its rate."""
+        rate = self.rates.get(k, 1.0)
+        if rate == 0.0:
+            return self.s_p[k].detach()
+        return self.s_p[k] if rate == 1.0 else 1.0 + rate * (self.s_p[k] - 1.0)
+
     def _shift(self, k: int) -> torch.Tensor:
-        """Person k's translation in the stage: free (the paper), along its ray, or none."""
-        if self.dl.requires_grad:
-            return self.dt[k] + self.dl[k] * self.ray[k]
-        return self.dt[k]
+        """Person k's translation in the stage: free (the paper), along its ray, or none;
+        at its rate."""
+        shift = self.dt[k] + self.dl[k] * self.ray[k] if self.dl.requires_grad else self.dt[k]
+        rate = self.rates.get(k, 1.0)
+        if rate == 0.0:
+            return shift.detach()
+        return shift if rate == 1.0 else rate * shift
 
     def meshes(self, ev: JointEvidence) -> dict:
         people, objects = self.poses()
@@ -259,7 +295,7 @@ class _Parameters:
         with torch.no_grad():
             for k, p in enumerate(self.people):
                 p.dt = (p.dt + self._shift(k)).detach()
-                p.log_s = (p.log_s + torch.log(self.s_p[k])).detach()
+                p.log_s = (p.log_s + torch.log(self._scale(k))).detach()
             if not self.objects:
                 return
             R = rot6d_to_matrix(self.r6)
