@@ -233,7 +233,10 @@ extras:
     # 0.249 -> 0.301 / 0.236 m (mean / median), objects 0.334 / 0.314 -> 0.336 / 0.260, PCDR
     # 79.4 -> 80.9 %; held out: docs/results.md. Try it with
     # method.extras.occluders_hold.enabled=true; rate: uncertain slows such a person to
-    # people_sigma z_p / (object_sigma z_o) of PHOSA's step instead of holding it
+    # people_sigma z_p / (object_sigma z_o) of PHOSA's step instead of holding it: tuning
+    # splits (48) people 0.301 / 0.249 -> 0.296 / 0.258, objects 0.334 / 0.314 -> 0.330 /
+    # 0.297; fresh S91 + S93 (48) people 0.370 / 0.296 -> 0.361 / 0.317 (each split's median
+    # lower, the pooled one higher): not adopted (docs/results.md)
     enabled: false
     rate: hold
     people_sigma: 0.06
