@@ -279,6 +279,16 @@ def test_the_new_settings_refuse_values_that_mean_nothing():
     with pytest.raises(ReconError, match="uncertain_steps people_sigma / object_sigma"):
         stage_settings(compose_config(["tracker=none", "method.extras.uncertain_steps.enabled=true",
                                        "method.extras.uncertain_steps.object_sigma=0"]))
+    on = ["tracker=none", "method.extras.occluders_hold.enabled=true"]
+    with pytest.raises(ReconError, match="occluders_hold.rate: 'slow'; expected hold or uncertain"):
+        stage_settings(compose_config([*on, "method.extras.occluders_hold.rate=slow"]))
+    with pytest.raises(ReconError, match="occluders_hold people_sigma / object_sigma: 0.0"):
+        stage_settings(compose_config([*on, "method.extras.occluders_hold.rate=uncertain",
+                                       "method.extras.occluders_hold.people_sigma=0"]))
+    slowed = compose_config([*on, "method.extras.occluders_hold.rate=uncertain"])
+    joint = stage_settings(slowed).joint
+    assert joint.hold_occluders and joint.occluder_sigmas == (0.06, 0.1)
+    assert stage_settings(compose_config(on)).joint.occluder_sigmas is None
     with pytest.raises(ReconError, match="ground_first.min_people: 0"):
         stage_settings(compose_config(["tracker=none", "method.extras.ground_first.min_people=0"]))
     with pytest.raises(ReconError, match="occluder_order.size_gate: -1"):
