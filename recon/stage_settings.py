@@ -153,7 +153,8 @@ def _schedule(cfg, stage) -> tuple[int, float]:
 def joint_settings(cfg) -> JointStageSettings:
     """PHOSA's joint stage with the terms the method's ``terms`` switch on, and ours' extras
     (pair_depth, depth_prior, reprojection, collision_ramp, depth_search, occluder_order,
-    ground_plane, contact_evidence: its part-to-part loss replaces inter and inter_part)."""
+    ground_plane, contact_evidence: its part-to-part loss replaces inter and inter_part, so it
+    is on only where one of them is, and the interaction ablation switches it off too)."""
     j, ex = cfg.method.joint, cfg.method.extras
     terms = {t for t, on in j.terms.items() if on}
     extra = {}
@@ -175,7 +176,7 @@ def joint_settings(cfg) -> JointStageSettings:
     if _on(cfg, "ground_plane"):
         terms.add("ground")
         extra["ground"] = float(ex.ground_plane.weight)
-    if _on(cfg, "contact_evidence"):
+    if _on(cfg, "contact_evidence") and terms & {"inter", "inter_part"}:
         terms = (terms - {"inter", "inter_part"}) | {"contact"}
         extra.update(contact=float(ex.contact_evidence.weight),
                      contact_delta=float(ex.contact_evidence.delta))

@@ -305,6 +305,22 @@ def test_each_paper_ablation_switches_off_exactly_its_family(ablation, humans, j
     assert ablated.joint.loss.terms <= full.joint.loss.terms
 
 
+def test_the_interaction_ablation_takes_ours_contact_term_with_it():
+    """Ours' contact term replaces the paper's inter / inter_part (and person_evidence drops
+    h_interaction), so ``no_interaction`` must switch the contact term off for ours: else
+    it would be the one ablation that leaves ours unchanged."""
+    full = _settings(["method=ours"])
+    assert "contact" in full.joint.loss.terms
+    assert not {"inter", "inter_part", "h_interaction"} & full.joint.loss.terms
+    ablated = _settings(["method=ours", "ablation=no_interaction"])
+    assert full.joint.loss.terms - ablated.joint.loss.terms == {"contact"}
+    assert ablated.joint.contact_decision == full.joint.contact_decision  # still decided
+    without = _settings(["method=ours", "ablation=no_contact_evidence"])
+    assert {"inter", "inter_part"} <= without.joint.loss.terms  # the paper's terms back
+    for name in PAPER_ABLATIONS:
+        assert _settings(["method=ours", f"ablation={name}"]) != full, name
+
+
 def test_no_occ_sil_fits_objects_with_plain_masked_l2():
     full = _settings(["method=paper"])
     assert full.inpainting and full.objects.use_eta and full.objects.search.edge_weight == 0.5
