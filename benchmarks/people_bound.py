@@ -56,6 +56,9 @@ def scene_rows(job: Path, scenes: Path, touch: float) -> tuple[list[dict], list[
     for folder in sorted((job / "scenes").iterdir()):
         if not (folder / "init" / "scene.json").is_file():
             continue
+        if not (scenes / folder.name / "gt" / "scene.json").is_file():
+            raise SystemExit(f"people_bound: {scenes / folder.name / 'gt'}: no ground truth "
+                             f"for the job's scene {folder.name}")
         gt = read_scene(scenes / folder.name / "gt", load_image=False)
         matches = match_instances(read_scene(folder / "init", load_image=False), gt)
         errs = {}
@@ -88,6 +91,11 @@ def main() -> None:
     people, objects = [], []
     for pair in args.pairs:
         job, _, scenes = pair.partition(":")
+        if not (Path(job) / "scenes").is_dir():
+            parser.error(f"{pair}: {job} is not a recon-run job folder (no scenes/ in it)")
+        if not scenes or not Path(scenes).expanduser().is_dir():
+            parser.error(f"{pair}: expected JOB:SCENES, SCENES a folder of the scenes with "
+                         f"their gt/ (got {scenes!r})")
         p, o = scene_rows(Path(job), Path(scenes).expanduser(), args.touch)
         people += [{**r, "scene": f"{job}/{r['scene']}"} for r in p]
         objects += o

@@ -267,21 +267,23 @@ class _Parameters:
             objects = [Pose(R[k], self.t[k], self.s_o[k]) for k in range(len(self.objects))]
         return people, objects
 
-    def _scale(self, k: int) -> torch.Tensor:
-        """Person k's scale about the camera centre in the stage, at its rate."""
+    def _at_rate(self, k: int, value: torch.Tensor, rest: float) -> torch.Tensor:
+        """Person k's ``value`` moved from ``rest`` by its rate: held (no gradient) at 0,
+        itself at 1."""
         rate = self.rates.get(k, 1.0)
         if rate == 0.0:
-            return self.s_p[k].detach()
-        return self.s_p[k] if rate == 1.0 else 1.0 + rate * (self.s_p[k] - 1.0)
+            return value.detach()
+        return value if rate == 1.0 else rest + rate * (value - rest)
+
+    def _scale(self, k: int) -> torch.Tensor:
+        """Person k's scale about the camera centre in the stage, at its rate."""
+        return self._at_rate(k, self.s_p[k], 1.0)
 
     def _shift(self, k: int) -> torch.Tensor:
         """Person k's translation in the stage: free (the paper), along its ray, or none;
         at its rate."""
         shift = self.dt[k] + self.dl[k] * self.ray[k] if self.dl.requires_grad else self.dt[k]
-        rate = self.rates.get(k, 1.0)
-        if rate == 0.0:
-            return shift.detach()
-        return shift if rate == 1.0 else rate * shift
+        return self._at_rate(k, shift, 0.0)
 
     def meshes(self, ev: JointEvidence) -> dict:
         people, objects = self.poses()
