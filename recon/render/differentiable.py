@@ -89,12 +89,17 @@ def render_meshes(vertices: torch.Tensor | Sequence[torch.Tensor],
             face_keys, topology.face_offsets, num_meshes)  # (B*H*W,) x 2, (K,) x 2
 
     silhouette = depth = None
+    fused = _fused_kernels(hard, verts)
     if with_silhouette:
         silhouette = _soft_silhouette(verts, proj, topology, facing, coverage, hard, camera,
-                                      num_meshes, settings.edge_width)
+                                      num_meshes, settings.edge_width, fused)
     if with_depth:
-        depth = _depth(verts, topology, covered, covered_face, camera, settings.far,
-                       len(coverage))
+        if fused is not None:
+            depth = fused.RayPlaneDepth.apply(verts, topology.faces, covered, covered_face,
+                                              camera, settings.far, len(coverage))
+        else:
+            depth = _depth(verts, topology, covered, covered_face, camera, settings.far,
+                           len(coverage))
     shape = (num_meshes, height, width)
     return RenderOutput(
         silhouette=None if silhouette is None else silhouette.view(shape),
@@ -102,9 +107,21 @@ def render_meshes(vertices: torch.Tensor | Sequence[torch.Tensor],
         face_id=face_id.view(shape), coverage=coverage.view(shape), far=settings.far)
 
 
+def _fused_kernels(hard: HardPass, verts: torch.Tensor):
+    """The fused warp kernels of the differentiable stage (:mod:`recon.render.soft_warp`)
+    where they apply: the warp backend and float32 vertices; else None (the torch form,
+    which is the reference and the float64 path)."""
+    if hard.name != "warp" or verts.dtype != torch.float32:
+        return None
+    from recon.render import soft_warp
+
+    return soft_warp
+
+
 def _soft_silhouette(verts: torch.Tensor, proj: torch.Tensor, topology: PackedTopology,
                      facing: torch.Tensor, coverage: torch.Tensor, hard: HardPass,
-                     camera: Camera, num_meshes: int, edge_width: float) -> torch.Tensor:
+                     camera: Camera, num_meshes: int, edge_width: float,
+                     fused=None) -> torch.Tensor:
     """(B*H*W,) silhouette: hard coverage, replaced near the border by the edge ramp."""
     height, width = camera.height, camera.width
     with torch.no_grad():
@@ -112,10 +129,14 @@ def _soft_silhouette(verts: torch.Tensor, proj: torch.Tensor, topology: PackedTo
                                      topology.face_mesh, num_meshes, height, width)
         soft, edge = hard.border_edges(edge_keys, coverage, height, width,
                                        math.ceil(edge_width))  # (K,), (K,)
+        ends = topology.edge_vertices.index_select(0, edge)  # (K, 2)
+    if fused is not None:
+        return fused.EdgeRamp.apply(verts, soft, ends, coverage, camera, hard.settings.near,
+                                    edge_width)
+    with torch.no_grad():
         inside = coverage.index_select(0, soft)
         row = soft // width
         centre = torch.stack([soft - row * width, row % height], 1).to(verts.dtype)  # (K, 2)
-        ends = topology.edge_vertices.index_select(0, edge)  # (K, 2)
     # Project only the vertices used, so that gradients stay sparse until the gather.
     ends_xy = project(verts.index_select(0, ends.view(-1)), camera, hard.settings.near)
     ends_xy = ends_xy.view(-1, 2, 2)  # (K, 2 ends, xy)
