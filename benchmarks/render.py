@@ -2,7 +2,9 @@
 
 Prints medians (min/max) over ``--repeats`` runs after warm-up, for 1 and 2 torch threads:
 silhouettes + depth maps of all six meshes, forward + backward to per-mesh translation,
-rotation and scale, at 256 and 128 px; the hard-visibility pass alone (the floor); the same
+rotation and scale, at 256 and 128 px (the posing and a silhouette + depth loss included);
+the renderer alone, forward + backward of a fixed weighting of its outputs, side by side with
+the hard-visibility pass alone (the floor), and their ratio; the same
 with low-res body proxies; one object's 64 px silhouette crop forward + backward (what the
 joint stage's ``sil`` term renders per object per step, dominated by per-call overhead); and a
 shaded 512 px picture.
@@ -71,6 +73,28 @@ def timed(function, repeats: int, warmup: int = 3) -> tuple[list[float], list[fl
     return wall, cpu
 
 
+def side_by_side(first, second, repeats: int, warmup: int = 3):
+    """``timed`` for two functions called in turn, so that a slow spell of a shared machine
+    falls on both alike."""
+    for _ in range(warmup):
+        first()
+        second()
+    out = ([], []), ([], [])
+    for _ in range(repeats):
+        for function, (wall, cpu) in ((first, out[0]), (second, out[1])):
+            start, start_cpu = time.perf_counter(), time.process_time()
+            function()
+            wall.append((time.perf_counter() - start) * 1e3)
+            cpu.append((time.process_time() - start_cpu) * 1e3)
+    return out
+
+
+def ratio(a: tuple[list[float], list[float]], b: tuple[list[float], list[float]]) -> str:
+    """The ratio of two timings' wall medians and of their minima."""
+    return (f"{statistics.median(a[0]) / statistics.median(b[0]):.2f}x on the medians, "
+            f"{min(a[0]) / min(b[0]):.2f}x on the minima")
+
+
 def summary(times: tuple[list[float], list[float]]) -> str:
     """Wall median (min/max), and the CPU-time median: on a shared machine, wall time with
     one thread exceeds CPU time by the time spent waiting for a core."""
@@ -120,6 +144,13 @@ class PoseFit:
         loss.backward()
         for p in (self.translation, self.rotation, self.scale):
             p.grad = None
+
+    def render_only(self) -> None:
+        """The renderer's own forward + backward: the meshes as given (no posing), the
+        gradient of a fixed weighting of the silhouettes and depths (no loss arithmetic)."""
+        leaves = [v.detach().requires_grad_(True) for v in self.rest()]
+        out = render_meshes(leaves, self.faces, self.camera)
+        ((out.silhouette * self.target).sum() + (out.depth * self.target).sum()).backward()
 
     def hard_only(self) -> None:
         with torch.no_grad():
@@ -188,8 +219,10 @@ def main() -> None:
             camera = image_camera.scaled_to(size)
             fit = PoseFit(bodies, body_faces, object_vertices, object_faces, camera)
             print(f"{size}px sil+depth fwd+bwd       {summary(timed(fit.step, args.repeats))}")
-            print(f"{size}px hard visibility only    "
-                  f"{summary(timed(fit.hard_only, args.repeats))}")
+            alone, floor = side_by_side(fit.render_only, fit.hard_only, args.repeats)
+            print(f"{size}px render alone fwd+bwd    {summary(alone)}")
+            print(f"{size}px hard visibility only    {summary(floor)}")
+            print(f"{size}px render alone / hard     {ratio(alone, floor)} (interleaved)")
             proxy_fit = PoseFit(proxies, proxy_faces, object_vertices, object_faces, camera)
             print(f"{size}px proxies fwd+bwd         "
                   f"{summary(timed(proxy_fit.step, args.repeats))}")

@@ -389,3 +389,39 @@ def test_posed_body_silhouette_gradient_matches_finite_differences():
     assert _cosine(analytic, numeric) >= 0.98
     for group in (slice(0, 3), slice(3, 6), slice(6, 7)):
         assert _cosine(analytic[group], numeric[group]) >= 0.98
+
+
+def test_one_camera_per_mesh_renders_each_as_its_own_camera_does():
+    """Each object's crop in one call (the joint stage's sil term): layer k equals mesh k
+    rendered alone by camera k, values and gradients, up to float rounding."""
+    vertices, faces = _scene_meshes()
+    image = Camera(f=300.0, cx=160.0, cy=120.0, width=320, height=240)
+    crops = [image.crop(40.0, 10.0, 150.0, 48), image.crop(170.0, 90.0, 120.0, 48),
+             image.crop(20.0, 100.0, 100.0, 48)]
+    weights = torch.rand(48, 48, generator=torch.Generator().manual_seed(2))
+    alone, alone_grads = [], []
+    for v, f, camera in zip(vertices, faces, crops, strict=True):
+        leaf = v.clone().requires_grad_(True)
+        out = render_meshes([leaf], [f], camera)
+        ((out.silhouette[0] + out.depth[0] * out.coverage[0]) * weights).sum().backward()
+        alone.append(out)
+        alone_grads.append(leaf.grad)
+    leaves = [v.clone().requires_grad_(True) for v in vertices]
+    together = render_meshes(leaves, faces, crops)
+    ((together.silhouette + together.depth * together.coverage) * weights).sum().backward()
+    for k, out in enumerate(alone):
+        assert out.coverage[0].any()
+        assert torch.equal(together.coverage[k], out.coverage[0])
+        assert torch.allclose(together.silhouette[k], out.silhouette[0], atol=1e-4)
+        assert torch.allclose(together.depth[k], out.depth[0], atol=1e-5)
+        scale = float(alone_grads[k].abs().max())
+        assert torch.allclose(leaves[k].grad, alone_grads[k], atol=1e-3 * scale, rtol=0)
+
+
+def test_one_camera_per_mesh_needs_one_size_and_one_camera_each():
+    vertices, faces = _scene_meshes()
+    with pytest.raises(ReconError, match="one per mesh"):
+        render_meshes(vertices, faces, [CAMERA, CAMERA])
+    other = Camera(f=70.0, cx=31.5, cy=27.0, width=64, height=64)
+    with pytest.raises(ReconError, match="one image size"):
+        render_meshes(vertices, faces, [CAMERA, CAMERA, other])

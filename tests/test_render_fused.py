@@ -138,3 +138,18 @@ def test_fused_ramp_gradient_keeps_float64_accuracy_near_edges():
     reference = grad(base)
     error = float((grad(base.float()) - reference).norm() / reference.norm())
     assert error < 2e-5  # 2e-6 measured; 1.4e-4 with the chain through t left out
+
+
+def test_warp_projection_equals_the_torch_projection():
+    from recon.render.hard import HardPass
+    from recon.render.settings import RenderSettings
+
+    vertices, _ = _scene()
+    points = torch.cat(vertices)
+    points[0, 2] = 0.001  # behind the near plane: z clamped in the division only
+    hard = HardPass(RenderSettings(backend="warp"), torch.device("cpu"))
+    warp = hard.project(points, CAMERA, 0.01)
+    reference = differentiable.hard_projection(points, CAMERA, 0.01)
+    assert torch.allclose(warp, reference, rtol=1e-6, atol=0)  # to float rounding (FMA)
+    assert HardPass(RenderSettings(backend="torch"), torch.device("cpu")).project(
+        points, CAMERA, 0.01) is None

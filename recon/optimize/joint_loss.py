@@ -11,8 +11,9 @@ person-only terms the image's class row when it has exactly one object class, el
 person row's collision and inter. A term not in ``LossSettings.terms`` is not computed.
 
 - sil: per object, ``silhouette_l2`` of its render in a crop against the target it was
-  fitted to, keeping eta's pixels (PHOSA: the detected mask, other instances ignored; the
-  paper: L_occ-sil without the chamfer), a ratio to the kept pixels; mean over objects;
+  fitted to (every object's crop rendered in one call), keeping eta's pixels (PHOSA: the
+  detected mask, other instances ignored; the paper: L_occ-sil without the chamfer), a ratio
+  to the kept pixels; mean over objects;
 - depth: ``pairwise_ordinal_depth`` over every instance, people included, counted at PHOSA's
   640 px image (or ours' pair_depth reduction);
 - inter / inter_part / h_interaction: pairs by PHOSA's tests (``recon.losses.interaction``),
@@ -189,7 +190,13 @@ class JointEvidence:
         else:
             self.pair_weight = depth_pair_weights(
                 self.kinds, [self.person_row] * len(people) + self.rows).to(device)
-        self.crops = [self._crop(o, device) for o in objects]
+        # each object's crop camera, target and eta's pixels, stacked for one render
+        crops = [self._crop(o, device) for o in objects]
+        self.crop_cameras = [c for c, _, _ in crops]
+        self.crop_targets = torch.stack([t for _, t, _ in crops]) if crops else None
+        self.crop_keeps = torch.stack([k for _, _, k in crops]) \
+            if crops and settings.use_eta else None
+        self.sil_weight = torch.tensor([r["sil"] for r in self.rows], device=device)
         self.K = torch.as_tensor(camera.K, dtype=torch.float32, device=device)
         self.scale_ref = torch.tensor([p.scale_ref for p in people], device=device)
         with torch.no_grad():
@@ -240,14 +247,11 @@ def joint_loss(ev: JointEvidence, people: list[Pose], objects: list[Pose]
     zero = anchor.sum() * 0.0
     terms: dict[str, Tensor] = {}
     if objects and "sil" in on:
-        sil = []
-        for k, (w, o) in enumerate(zip(objs, ev.objects, strict=True)):
-            crop, target, keep = ev.crops[k]
-            s = render_meshes([w], o.faces, crop, settings=RenderSettings(),
-                              with_depth=False).silhouette
-            sil.append(ev.rows[k]["sil"] * silhouette_l2(
-                s, target[None], None if keep is None else keep[None], normalise="keep")[0])
-        terms["sil"] = torch.stack(sil).mean()
+        # every object in its own crop, one render (one camera per mesh)
+        s = render_meshes(objs, [o.faces for o in ev.objects], ev.crop_cameras,
+                          settings=RenderSettings(), with_depth=False).silhouette
+        per_object = silhouette_l2(s, ev.crop_targets, ev.crop_keeps, normalise="keep")
+        terms["sil"] = (ev.sil_weight * per_object).mean()
     if objects and "scale" in on:
         half = torch.tensor([o.extent / 2 for o in ev.objects], device=zero.device)
         mean = torch.tensor([o.scale_mean for o in ev.objects], device=zero.device)

@@ -54,9 +54,9 @@ def hard_projection(vertices: torch.Tensor, camera: Camera, near: float) -> torc
 
 
 def render_meshes(vertices: torch.Tensor | Sequence[torch.Tensor],
-                  faces: torch.Tensor | Sequence[torch.Tensor], camera: Camera,
-                  settings: RenderSettings = _DEFAULT, with_depth: bool = True,
-                  with_silhouette: bool = True) -> RenderOutput:
+                  faces: torch.Tensor | Sequence[torch.Tensor],
+                  camera: Camera | Sequence[Camera], settings: RenderSettings = _DEFAULT,
+                  with_depth: bool = True, with_silhouette: bool = True) -> RenderOutput:
     """Render each of B meshes into its own (camera.height, camera.width) layer.
 
     vertices: list of B (V_i, 3) float tensors in the camera frame (metres), or a padded
@@ -65,11 +65,15 @@ def render_meshes(vertices: torch.Tensor | Sequence[torch.Tensor],
     faces: list of B (F_i, 3) integer tensors, one (F, 3) tensor shared by all, or a padded
         (B, F, 3) tensor with -1 rows; consistently wound (outward as usual).
     camera: output size is (camera.height, camera.width); render smaller with
-        ``camera.scaled_to(256)`` or a crop camera ``camera.crop(...)``.
+        ``camera.scaled_to(256)`` or a crop camera ``camera.crop(...)``. Or one camera per
+        mesh, all of one size (each object's crop in one call): each layer is what its own
+        camera sees (see :func:`_one_camera`).
     Returns a :class:`RenderOutput` (silhouette and depth None when not requested).
     """
-    check_camera(camera)
     vertex_list, face_list = as_mesh_lists(vertices, faces)
+    if not isinstance(camera, Camera):
+        vertex_list, camera = _one_camera(vertex_list, camera)
+    check_camera(camera)
     topology = pack_topology(face_list, [len(v) for v in vertex_list])
     verts = torch.cat(vertex_list) if len(vertex_list) > 1 else vertex_list[0]  # (N, 3)
     num_faces, num_edges = len(topology.faces), len(topology.edge_vertices)
@@ -82,7 +86,9 @@ def render_meshes(vertices: torch.Tensor | Sequence[torch.Tensor],
     hard = HardPass(settings, verts.device)
 
     with torch.no_grad():
-        proj = hard_projection(verts.detach(), camera, settings.near)  # (N, 3) float32
+        proj = hard.project(verts.detach().to(torch.float32), camera, settings.near)
+        if proj is None:
+            proj = hard_projection(verts.detach(), camera, settings.near)  # (N, 3) float32
         face_keys, facing = hard.rasterize(proj, topology.faces, topology.face_mesh,
                                            num_meshes, height, width)
         face_id, coverage, covered, covered_face = hard.resolve_faces(
@@ -105,6 +111,32 @@ def render_meshes(vertices: torch.Tensor | Sequence[torch.Tensor],
         silhouette=None if silhouette is None else silhouette.view(shape),
         depth=None if depth is None else depth.view(shape),
         face_id=face_id.view(shape), coverage=coverage.view(shape), far=settings.far)
+
+
+def _one_camera(vertex_list: list[torch.Tensor], cameras: Sequence[Camera]
+                ) -> tuple[list[torch.Tensor], Camera]:
+    """Meshes seen each by its own camera (one image size) -> the same meshes seen by one
+    camera: (X, Y, Z) -> (f X + (cx - c) Z, f Y + (cy - c) Z, Z) with the shared camera's
+    focal 1 and principal point c = (cx0, cy0), the first camera's. Each mesh lands on the same
+    pixels at the same depth as under its own camera (the map is linear, so it keeps planes,
+    rays through the camera centre and z); exact up to float rounding."""
+    cameras = list(cameras)
+    if len(cameras) != len(vertex_list) or not all(isinstance(c, Camera) for c in cameras):
+        raise input_error("render", "camera", f"{len(cameras)} cameras",
+                          f"a Camera, or one per mesh ({len(vertex_list)})")
+    for c in cameras:
+        check_camera(c)
+    size = (cameras[0].width, cameras[0].height)
+    if any((c.width, c.height) != size for c in cameras):
+        raise input_error("render", "camera sizes", sorted({(c.width, c.height) for c in cameras}),
+                          "one image size for every mesh's camera")
+    shared = Camera(f=1.0, cx=cameras[0].cx, cy=cameras[0].cy, width=size[0], height=size[1])
+    out = []
+    for v, c in zip(vertex_list, cameras, strict=True):
+        z = v[:, 2:]
+        out.append(torch.cat([c.f * v[:, :2] + z * torch.tensor(
+            [c.cx - shared.cx, c.cy - shared.cy], dtype=v.dtype, device=v.device), z], 1))
+    return out, shared
 
 
 def _fused_kernels(hard: HardPass, verts: torch.Tensor):

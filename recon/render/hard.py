@@ -59,6 +59,14 @@ class HardPass:
         self.name = backend_name(settings, device)
         self.device = device
 
+    def project(self, points: torch.Tensor, camera, near: float) -> torch.Tensor | None:
+        """(N, 3) float32 camera-frame points -> pixel x, y and z (one warp kernel); None on
+        the torch backend (the caller projects with torch)."""
+        if self.name != "warp":
+            return None
+        return _launch(self.device, _warp_backend().project_points, points, camera.f,
+                       camera.cx, camera.cy, near)
+
     def rasterize(self, proj: torch.Tensor, faces: torch.Tensor, face_layer: torch.Tensor,
                   num_layers: int, height: int, width: int) -> tuple[torch.Tensor, torch.Tensor]:
         """(N, 3) float32 pixel x, y and z; (M, 3) faces; (M,) int32 layers ->

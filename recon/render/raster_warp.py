@@ -34,6 +34,15 @@ def _box(lo: float, hi: float, size: int):
 
 
 @wp.kernel
+def _project(points: wp.array(dtype=wp.vec3), f: float, cx: float, cy: float, near: float,
+             out: wp.array(dtype=wp.vec3)):
+    i = wp.tid()
+    p = points[i]
+    scale = f / wp.max(p[2], near)
+    out[i] = wp.vec3(p[0] * scale + cx, p[1] * scale + cy, p[2])
+
+
+@wp.kernel
 def _raster_faces(proj: wp.array(dtype=wp.vec3), faces: wp.array(dtype=wp.vec3l),
                   face_layer: wp.array(dtype=wp.int32), width: int, height: int, near: float,
                   keys: wp.array(dtype=wp.int64), facing: wp.array(dtype=wp.int32)):
@@ -162,6 +171,17 @@ def _wrap(tensor: torch.Tensor, dtype=None):
 
 def _device(tensor: torch.Tensor) -> str:
     return "cpu" if tensor.device.type == "cpu" else f"cuda:{tensor.device.index or 0}"
+
+
+def project_points(points: torch.Tensor, f: float, cx: float, cy: float, near: float
+                   ) -> torch.Tensor:
+    """As :func:`recon.render.differentiable.hard_projection` (float32 (N, 3) in, same out)."""
+    out = torch.empty_like(points)
+    if len(points):
+        wp.launch(_project, dim=len(points), device=_device(points), inputs=[
+            _wrap(points.contiguous(), dtype=wp.vec3), float(f), float(cx), float(cy),
+            float(near), _wrap(out, dtype=wp.vec3)])
+    return out
 
 
 def rasterize_faces(proj: torch.Tensor, faces: torch.Tensor, face_layer: torch.Tensor,
