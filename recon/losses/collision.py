@@ -43,7 +43,7 @@ class CollisionTerms:
     vertices in mesh i's grid); skipped and disallowed pairs and the diagonal hold 0."""
 
     total: Tensor  # ()
-    pairs: Tensor  # (N, N)
+    pairs: Tensor | None  # (N, N); None when asked without it
 
 
 def geman_mcclure(x: Tensor, rho: float) -> Tensor:
@@ -53,9 +53,32 @@ def geman_mcclure(x: Tensor, rho: float) -> Tensor:
 
 
 def penetration(placed: PlacedGrid, vertices: Tensor, rho: float | None = None) -> Tensor:
-    """P_ij: sum over world vertices (V, 3) of (robustified) phi of the placed mesh; ()."""
+    """P_ij: sum over world vertices (V, 3) of (robustified) phi of the placed mesh; ().
+
+    Without ``rho``, in float32 where warp runs, one fused kernel each way
+    (``recon.losses.sdf_warp``); else ``sample_phi`` (the reference, and the float64 path)."""
+    if rho is None and _fused(placed, vertices):
+        from recon.losses.sdf_warp import penetration_sum
+
+        check_points("vertices", vertices)
+        grid = placed.grid
+        return penetration_sum(vertices, placed.rotation, placed.translation, placed.scale,
+                               grid.phi, grid.lower, grid.upper)
     phi = sample_phi(placed.grid, vertices, placed.rotation, placed.translation, placed.scale)
     return (geman_mcclure(phi, rho) if rho is not None else phi).sum()
+
+
+def _fused(placed: PlacedGrid, vertices: Tensor) -> bool:
+    """Whether the fused kernel applies: float32 tensors on one device where warp runs."""
+    from recon.render.hard import warp_runs_on
+
+    tensors = (vertices, placed.rotation, placed.translation, placed.scale, placed.grid.phi,
+               placed.grid.lower, placed.grid.upper)
+    if not all(isinstance(t, Tensor) and t.dtype == torch.float32
+               and t.device == vertices.device for t in tensors):
+        return False
+    return placed.rotation.shape == (3, 3) and placed.translation.shape == (3,) and \
+        placed.scale.numel() == 1 and warp_runs_on(vertices.device)
 
 
 def boxes_overlap(a: Tensor, b: Tensor) -> bool:
@@ -71,12 +94,19 @@ def overlapping_boxes(a: Sequence[Tensor], b: Sequence[Tensor]) -> list[list[boo
     if not a or not b:
         return [[] for _ in a]
     with torch.no_grad():
-        lo_a = torch.stack([v.amin(0) for v in a])
-        hi_a = torch.stack([v.amax(0) for v in a])
-        lo_b = torch.stack([v.amin(0) for v in b]) if b is not a else lo_a
-        hi_b = torch.stack([v.amax(0) for v in b]) if b is not a else hi_a
+        lo_a, hi_a = _bounds(a)
+        lo_b, hi_b = _bounds(b) if b is not a else (lo_a, hi_a)
         hit = ((lo_a[:, None] <= hi_b[None]) & (lo_b[None] <= hi_a[:, None])).all(-1)
         return hit.tolist()
+
+
+def _bounds(points: Sequence[Tensor]) -> tuple[Tensor, Tensor]:
+    """(N, 3) lower and upper corners of N point sets' boxes (one reduction when the sets
+    are of one size, as people's proxies are)."""
+    if len({len(v) for v in points}) == 1:
+        return torch.stack(list(points)).aminmax(dim=1)
+    lo, hi = zip(*(v.aminmax(dim=0) for v in points), strict=True)
+    return torch.stack(lo), torch.stack(hi)
 
 
 def pair_collision(placed_i: PlacedGrid, vertices_j: Tensor, translation_j: Tensor,
@@ -88,12 +118,13 @@ def pair_collision(placed_i: PlacedGrid, vertices_j: Tensor, translation_j: Tens
 
 def scene_collision(placed: Sequence[PlacedGrid], vertices: Sequence[Tensor],
                     pair_mask: Tensor | None = None, rho: float | None = None,
-                    delta: float = 1e-6) -> CollisionTerms:
+                    delta: float = 1e-6, with_pairs: bool = True) -> CollisionTerms:
     """Sum of L_ij over ordered pairs i != j whose vertex boxes overlap.
 
     placed: N placed grids; vertices: N world vertex tensors (V_k, 3) of the same meshes (proxy
     resolution), each placed by its grid's similarity; pair_mask: optional (N, N) bool, True
-    where (i, j) may be penalised (default: all i != j).
+    where (i, j) may be penalised (default: all i != j); ``with_pairs=False`` leaves the
+    per-pair matrix out (``pairs`` None: a loss that needs only the total).
     """
     n = _check(placed, vertices, pair_mask)
     pairs = [[None] * n for _ in range(n)]
@@ -106,11 +137,15 @@ def scene_collision(placed: Sequence[PlacedGrid], vertices: Sequence[Tensor],
             if touching[i][j]:
                 pairs[i][j] = pair_collision(placed[i], vertices[j], placed[j].translation,
                                              rho, delta)
+    found = [x for row in pairs for x in row if x is not None]
+    if found and not with_pairs:
+        return CollisionTerms(total=torch.stack(found).sum(), pairs=None)
     zero = empty_zero(*vertices, *(p.translation for p in placed), *(p.scale for p in placed))
+    total = torch.stack(found).sum() if found else zero
+    if not with_pairs:
+        return CollisionTerms(total=total, pairs=None)
     rows = [torch.stack([zero if x is None else x for x in row]) for row in pairs]
     matrix = torch.stack(rows) if rows else zero.reshape(0, 0)
-    found = [x for row in pairs for x in row if x is not None]
-    total = torch.stack(found).sum() if found else zero
     return CollisionTerms(total=total, pairs=matrix)
 
 

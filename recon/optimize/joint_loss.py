@@ -197,6 +197,8 @@ class JointEvidence:
         self.crop_keeps = torch.stack([k for _, _, k in crops]) \
             if crops and settings.use_eta else None
         self.sil_weight = torch.tensor([r["sil"] for r in self.rows], device=device)
+        self.person_pairs = kind_pair_mask(["human"] * len(people), "human", "human") \
+            if people else None
         self.K = torch.as_tensor(camera.K, dtype=torch.float32, device=device)
         self.scale_ref = torch.tensor([p.scale_ref for p in people], device=device)
         with torch.no_grad():
@@ -341,10 +343,8 @@ def _collision(ev: JointEvidence, people: list[Pose], objects: list[Pose],
                                                              strict=True)])
     out = {}
     if "h_collision" in on and len(people) > 1:
-        n = len(people)
-        mask = kind_pair_mask(["human"] * n, "human", "human")
         out["h_collision"] = ev.person_row["collision"] * scene_collision(
-            grids[:n], proxy, mask).total
+            grids[:len(people)], proxy, ev.person_pairs, with_pairs=False).total
     if "ho_collision" in on and people and objects:
         total = zero
         n = len(people)
