@@ -178,39 +178,3 @@ def test_overlapping_boxes_matrix_equals_the_pairwise_test():
                                                   for a in clouds]
     assert overlapping_boxes([], clouds) == [] and overlapping_boxes(clouds, []) == [[]] * 6
 
-
-def test_fused_penetration_matches_the_torch_form(monkeypatch):
-    """float32 (the fused warp kernel) against sample_phi: value and gradients to the
-    points, rotation, translation and scale; points inside, on the lattice's edge and
-    outside it (zero padding)."""
-    import roma
-
-    import recon.losses.collision as collision
-
-    grid = GRID.to(dtype=torch.float32)
-    points = (torch.rand(600, 3, generator=torch.Generator().manual_seed(5)) - 0.5) * 1.6
-    rotation = roma.rotvec_to_rotmat(torch.tensor([0.2, -0.3, 0.4]))
-    translation, scale = torch.tensor([0.05, -0.02, 0.03]), torch.tensor(1.1)
-
-    def run(fused: bool):
-        leaves = [x.clone().requires_grad_(True) for x in (points, rotation, translation, scale)]
-        placed = PlacedGrid(grid, *leaves[1:])
-        assert collision._fused(placed, leaves[0])
-        if not fused:
-            monkeypatch.setattr(collision, "_fused", lambda *args: False)
-        value = penetration(placed, leaves[0])
-        monkeypatch.undo()
-        value.backward()
-        return value, [x.grad for x in leaves]
-
-    fused, fused_grads = run(True)
-    ref, ref_grads = run(False)
-    assert float(ref.detach()) > 1.0
-    assert torch.allclose(fused, ref, rtol=1e-5)
-    for a, b in zip(fused_grads, ref_grads, strict=True):
-        assert float(b.abs().max()) > 0
-        assert torch.allclose(a, b, rtol=1e-4, atol=1e-5 * float(b.abs().max()))
-    far = PlacedGrid(grid, rotation, translation + 5.0, scale)
-    assert float(penetration(far, points)) == 0.0
-    assert not collision._fused(PlacedGrid(GRID, rotation.double(), translation.double(),
-                                           scale.double()), points.double())

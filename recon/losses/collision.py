@@ -53,32 +53,9 @@ def geman_mcclure(x: Tensor, rho: float) -> Tensor:
 
 
 def penetration(placed: PlacedGrid, vertices: Tensor, rho: float | None = None) -> Tensor:
-    """P_ij: sum over world vertices (V, 3) of (robustified) phi of the placed mesh; ().
-
-    Without ``rho``, in float32 where warp runs, one fused kernel each way
-    (``recon.losses.sdf_warp``); else ``sample_phi`` (the reference, and the float64 path)."""
-    if rho is None and _fused(placed, vertices):
-        from recon.losses.sdf_warp import penetration_sum
-
-        check_points("vertices", vertices)
-        grid = placed.grid
-        return penetration_sum(vertices, placed.rotation, placed.translation, placed.scale,
-                               grid.phi, grid.lower, grid.upper)
+    """P_ij: sum over world vertices (V, 3) of (robustified) phi of the placed mesh; ()."""
     phi = sample_phi(placed.grid, vertices, placed.rotation, placed.translation, placed.scale)
     return (geman_mcclure(phi, rho) if rho is not None else phi).sum()
-
-
-def _fused(placed: PlacedGrid, vertices: Tensor) -> bool:
-    """Whether the fused kernel applies: float32 tensors on one device where warp runs."""
-    from recon.render.hard import warp_runs_on
-
-    tensors = (vertices, placed.rotation, placed.translation, placed.scale, placed.grid.phi,
-               placed.grid.lower, placed.grid.upper)
-    if not all(isinstance(t, Tensor) and t.dtype == torch.float32
-               and t.device == vertices.device for t in tensors):
-        return False
-    return placed.rotation.shape == (3, 3) and placed.translation.shape == (3,) and \
-        placed.scale.numel() == 1 and warp_runs_on(vertices.device)
 
 
 def boxes_overlap(a: Tensor, b: Tensor) -> bool:

@@ -39,11 +39,6 @@ def _warp_runs_on(device_type: str, index: int | None) -> bool:
     return wp.is_cuda_available() and (index or 0) < wp.get_cuda_device_count()
 
 
-def warp_runs_on(device: torch.device) -> bool:
-    """Whether the warp kernels can run on ``device`` (warp imports and sees the device)."""
-    return _warp_runs_on(device.type, device.index)
-
-
 def backend_name(settings: RenderSettings, device: torch.device) -> str:
     """'warp' or 'torch': the backend that renders on ``device`` under ``settings``."""
     if settings.backend == "torch":
