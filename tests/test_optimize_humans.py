@@ -120,6 +120,26 @@ def test_human_stage_stops_exactly_when_nothing_can_move(monkeypatch):
     assert "at_rest" not in record.meta and len(record.history["total"]) == 5
 
 
+def test_placing_a_person_repeats_person_world_exactly():
+    """The human stage places people with Pose.place while its reprojection anchor is taken
+    from Person.world: the two must agree to the last bit, or that term starts a hair above
+    zero and a stage with nothing to do never comes to rest (one COCO sub-scene of 8 people
+    took 4.6 s instead of 0.03 when people were placed with one addmm)."""
+    from recon.bodies import load_body_model
+    from recon.optimize.joint_loss import fixed_person_pose, person_pose
+
+    for k, p in enumerate(planted_people(load_body_model("anny"), gap=1.5)):
+        # moved off the plant's round numbers, as a stage leaves them
+        p.omega = torch.tensor([0.11, -0.27, 0.05 + 0.1 * k])
+        p.dt = torch.tensor([0.013, -0.021, 0.037])
+        p.log_s = torch.tensor(0.043)
+        for which, mesh in (("proxy", p.body_proxy), ("full", p.body_full)):
+            assert torch.equal(person_pose(p).place(mesh), p.world(which))
+            # the joint stage's meshes turned once: s (v R^T) + T, to rounding only
+            assert torch.allclose(fixed_person_pose(p).place(mesh, which), p.world(which),
+                                  atol=1e-6, rtol=0)
+
+
 def test_the_human_stage_batches_the_rotations_of_the_same_poses():
     """people_poses turns every person in one call: the same R, T, s as person_pose, and
     the same gradient on each person's rotation residual."""

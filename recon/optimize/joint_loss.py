@@ -115,10 +115,10 @@ class Pose:
 
     def place(self, v: Tensor, which: str | None = None) -> Tensor:
         """world = s * R @ v + T for own-frame vertices v (``which``: v is that turned mesh)."""
+        # the same arithmetic as Person.world: the reprojection anchor and the depth prior
+        # compare against it, and a stage is at rest only where they are exactly zero
         if which is not None and self.turned is not None:
-            return torch.addcmul(self.T, self.turned[which], self.s)
-        if v.dim() == 2:
-            return torch.addmm(self.T, v, self.s * self.R.T)  # one operator: T + v (s R)^T
+            return self.s * self.turned[which] + self.T
         return self.s * v @ self.R.T + self.T
 
 

@@ -17,6 +17,12 @@ Per call, for B meshes rendered each into its own layer:
    depth, differentiable in the face's three vertices).
 
 Face winding need only be consistent (contours are where facing flips), not outward.
+
+On the warp backend, float32 vertices take step 3 as fused kernels with a written-out
+backward (:mod:`recon.render.soft_warp`) and the projection for the hard passes as one
+kernel; the torch form in this module is their reference and the float64 path (gradient
+checks). One call can also give each mesh its own camera of one image size
+(:func:`_one_camera`: every object's silhouette crop in one render).
 """
 
 from __future__ import annotations
