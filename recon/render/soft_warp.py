@@ -153,6 +153,12 @@ def _ray(i: wp.int64, width: int, height: int, f: float, cx: float, cy: float):
     return wp.vec3((c[0] - cx) / f, (c[1] - cy) / f, 1.0)
 
 
+@wp.func
+def _z_range(v0: wp.vec3, v1: wp.vec3, v2: wp.vec3):
+    """(lowest, highest) z of a face's corners: the bounds its ray-plane depth is kept in."""
+    return wp.vec2(wp.min(wp.min(v0[2], v1[2]), v2[2]), wp.max(wp.max(v0[2], v1[2]), v2[2]))
+
+
 @wp.kernel
 def _depth_forward(verts: wp.array(dtype=wp.vec3), faces: wp.array(dtype=wp.vec3l),
                    covered: wp.array(dtype=wp.int64), covered_face: wp.array(dtype=wp.int64),
@@ -165,9 +171,8 @@ def _depth_forward(verts: wp.array(dtype=wp.vec3), faces: wp.array(dtype=wp.vec3
     v1 = verts[face[1]]
     v2 = verts[face[2]]
     zd = _plane_depth(v0, v1, v2, _ray(i, width, height, f, cx, cy))
-    low = wp.min(wp.min(v0[2], v1[2]), v2[2])
-    high = wp.max(wp.max(v0[2], v1[2]), v2[2])
-    out[i] = wp.clamp(zd[0], low, high)
+    zr = _z_range(v0, v1, v2)
+    out[i] = wp.clamp(zd[0], zr[0], zr[1])
 
 
 @wp.kernel
@@ -184,9 +189,8 @@ def _depth_backward(verts: wp.array(dtype=wp.vec3), faces: wp.array(dtype=wp.vec
     r = _ray(i, width, height, f, cx, cy)
     zd = _plane_depth(v0, v1, v2, r)
     z = zd[0]
-    low = wp.min(wp.min(v0[2], v1[2]), v2[2])
-    high = wp.max(wp.max(v0[2], v1[2]), v2[2])
-    if z < low or z > high:  # clamped to the face's own z range (bounds without gradient)
+    zr = _z_range(v0, v1, v2)
+    if z < zr[0] or z > zr[1]:  # clamped to the face's own z range (bounds without gradient)
         return
     g = grad_out[i]
     along = zd[1]
