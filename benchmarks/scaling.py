@@ -4,8 +4,9 @@
         [--objects 0,2,6] [--synth N] [--profile] [--out DIR] [OVERRIDES ...]
 
 Scenes, each reconstructed once by the pipeline's entry point (``recon.pipeline.
-reconstruct_scene``, cold: no disk cache, one torch thread) with the job config that
-``recon-run OVERRIDES`` would get:
+reconstruct_scene``, cold: no disk cache, ``optim.threads`` torch threads: 1 unless an
+override says otherwise; the pose search runs its batches on that many) with the job config
+that ``recon-run OVERRIDES`` would get:
 
 - ``--photos DIR``: every prepared photo (recon-prepare scene folders, ``data.detector=coco``)
   under DIR as it is;
@@ -224,10 +225,10 @@ def main() -> int:
     parser.add_argument("--out", type=Path, help="folder for sub-scenes, csv and plot")
     parser.add_argument("overrides", nargs="*", help="recon-run overrides (e.g. method=phosa)")
     args = parser.parse_args()
-    torch.set_num_threads(1)
     out = args.out or Path(tempfile.mkdtemp(prefix="recon-scaling-"))
     out.mkdir(parents=True, exist_ok=True)
     base_cfg = ["tracker=none", "cache.enabled=false", *args.overrides]
+    torch.set_num_threads(int(compose_config(base_cfg).optim.threads))  # as a job would
     jobs: list[tuple[str, Path, list[str]]] = []
     photos = []
     if args.photos is not None:
@@ -268,7 +269,7 @@ def main() -> int:
               f"{row['objects']:2d}  {row['total_s']:6.1f} s  peak {row['peak_mb']:.0f} MiB",
               flush=True)
     print(f"\nrecon-run {' '.join(args.overrides) or '(defaults)'}, cold, "
-          f"{torch.get_num_threads()} torch thread, {os.cpu_count()} CPUs, device "
+          f"{torch.get_num_threads()} torch thread(s), {os.cpu_count()} CPUs, device "
           f"{compose_config(base_cfg).optim.device}")
     print_table(rows, args.profile)
     print_growth(rows)

@@ -65,6 +65,35 @@ def test_exemplars_searched_together_get_their_own_searches_results():
     assert together[0].loss != together[1].loss  # two different meshes, two searches
 
 
+def test_the_search_on_two_threads_is_the_search_on_one_bit_for_bit():
+    """The batches of hypotheses run on torch's thread count; they share nothing, so the
+    full search's fits and the pruned search's scores are the same to the last bit."""
+    from recon.optimize.pose_search import SearchCrop, initial_translations
+    from recon.optimize.pruned_search import score_hypotheses
+
+    meshes = _meshes()
+    mask, eta = _target(meshes[0])
+    s = _search()  # 60 hypotheses in batches of 25: three batches
+    crop = SearchCrop(mask, eta, mask, CAM, s, "cpu")
+    R0 = random_rotations(s.hypotheses, s.seed)
+    t0 = [initial_translations(R0, hull_vertices(v), crop, CAM) for v, _ in meshes]
+    threads = torch.get_num_threads()
+    found = {}
+    try:
+        for n in (1, 2):
+            torch.set_num_threads(n)
+            found[n] = (pose_search_meshes(meshes, mask, eta, mask, CAM, s),
+                        score_hypotheses(meshes, R0, t0, crop, CAM, s))
+    finally:
+        torch.set_num_threads(threads)
+    for one, two in zip(found[1][0], found[2][0], strict=True):
+        assert one.loss == two.loss and one.iou == two.iou
+        assert torch.equal(one.rotation, two.rotation)
+        assert torch.equal(one.translation, two.translation)
+    for one, two in zip(found[1][1], found[2][1], strict=True):
+        assert torch.equal(one, two)
+
+
 def test_the_hulls_box_fit_is_the_meshs():
     for v, _ in _meshes("bicycle") + _meshes("laptop"):
         hull = hull_vertices(v)

@@ -17,10 +17,12 @@ there; ``recon.losses.silhouette``), the off-screen penalty on the full image
 (``recon.losses.offscreen_penalty``). The hypothesis with the lowest loss at its last step
 wins. The size stays the category's prior mean (an intrinsic scale the joint stage refines).
 
-Several meshes fitted to one target (a category's exemplars) share its crop: their
-hypotheses are rendered together, one render per step (``pose_search_meshes``). Each
-hypothesis is refined on its own loss alone (Adam is elementwise, each rendered layer
-independent), so this gives each mesh the result of its own search, within float rounding.
+Several meshes fitted to one target (a category's exemplars) share its crop and its steps:
+each step renders every mesh's hypotheses, one render per mesh with its copies as one padded
+tensor (``pose_search_meshes``). Each hypothesis is refined on its own loss alone (Adam is
+elementwise, each rendered layer independent), so this gives each mesh the result of its own
+search, within float rounding; for the same reason the batches of hypotheses run on
+``torch.get_num_threads()`` threads (``optim.threads``) with the same results bit for bit.
 The box fit uses the mesh's convex-hull vertices only: a projected box's extremes lie on
 them (perspective projection maps the hull onto the projections' hull), the same boxes.
 """
@@ -29,6 +31,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -146,17 +149,17 @@ def search_losses(worlds: Sequence[Tensor], faces: Sequence[Tensor], crop: Searc
                   full: Camera, settings: PoseSearchSettings) -> Tensor:
     """(sum B_i,) the search loss of the placed copies of several meshes rendered together,
     worlds[i]: (B_i, V_i, 3) copies of the mesh with ``faces[i]``."""
-    vertex_list = [v for w in worlds for v in w.unbind(0)]
-    face_list = [f for w, f in zip(worlds, faces, strict=True) for _ in range(len(w))]
-    out = render_meshes(vertex_list, face_list, crop.camera, settings=RenderSettings(),
-                        with_depth=False)
-    b = len(vertex_list)
+    # One render per mesh, its copies as one padded tensor (the layers are independent).
+    silhouette = torch.cat([render_meshes(w, f, crop.camera, settings=RenderSettings(),
+                                          with_depth=False).silhouette
+                            for w, f in zip(worlds, faces, strict=True)])
+    b = len(silhouette)
     target = crop.target.expand(b, -1, -1)
     keep = None if crop.keep is None else crop.keep.expand(b, -1, -1)
-    loss = silhouette_l2(out.silhouette, target, keep, normalise="sum", pixel_area=crop.area)
+    loss = silhouette_l2(silhouette, target, keep, normalise="sum", pixel_area=crop.area)
     if settings.edge_weight > 0:
         loss = loss + settings.edge_weight * edge_chamfer(
-            out.silhouette, crop.dt, keep, crop.kernel, normalise="sum", pixel_area=crop.area)
+            silhouette, crop.dt, keep, crop.kernel, normalise="sum", pixel_area=crop.area)
     K = torch.as_tensor(full.K, dtype=worlds[0].dtype, device=worlds[0].device)
     off = torch.cat([offscreen_penalty(w, K, full.width, full.height, reduction="none")
                      for w in worlds])
@@ -210,6 +213,26 @@ def refine_hypotheses(meshes: Sequence[tuple[Tensor, Tensor]], R0: Sequence[Tens
     return list(zip(*(split(x) for x in last), strict=True))
 
 
+def in_parallel(work, items, meshes: Sequence[tuple[Tensor, Tensor]]) -> list:
+    """``[work(item) for item in items]``, on up to ``torch.get_num_threads()`` threads on CPU
+    (``optim.threads``; one thread: in order, here). The search's batches share nothing (each
+    hypothesis is refined on its own loss; a batch's renders, losses and Adam steps depend on
+    its hypotheses alone), so each batch's result is the one it has alone, bit for bit: the
+    order of the threads changes nothing. The warp kernels are loaded first, by one render
+    here, so that no two threads load them at once."""
+    items = list(items)
+    workers = min(torch.get_num_threads(), len(items))
+    if workers <= 1 or meshes[0][0].device.type != "cpu":
+        return [work(item) for item in items]
+    vertices, faces = meshes[0]
+    with torch.no_grad():
+        render_meshes([vertices + torch.tensor([0.0, 0.0, 10.0], dtype=vertices.dtype)],
+                      faces, Camera(f=8.0, cx=3.5, cy=3.5, width=8, height=8),
+                      settings=RenderSettings(), with_depth=False)
+    with ThreadPoolExecutor(workers) as pool:
+        return list(pool.map(work, items))
+
+
 def soft_iou(world: Tensor, faces: Tensor, crop: SearchCrop) -> float:
     """Soft IoU of the silhouette of ``world`` (V, 3) with the target on keep's pixels."""
     with torch.no_grad():
@@ -239,11 +262,14 @@ def pose_search_meshes(meshes: Sequence[tuple[Tensor, Tensor]], target: np.ndarr
     rotations = random_rotations(settings.hypotheses, settings.seed).to(device)
     hulls = [hull_vertices(v) for v, _ in meshes]
     best = [(math.inf, None, None)] * len(meshes)
-    for start in range(0, settings.hypotheses, settings.batch):
+
+    def batch(start: int) -> list[tuple[Tensor, Tensor, Tensor]]:
         R0 = rotations[start:start + settings.batch]
         t0 = [initial_translations(R0, h, crop, camera) for h in hulls]
-        found = refine_hypotheses(meshes, [R0] * len(meshes), t0, crop, camera, settings,
-                                  settings.iterations)
+        return refine_hypotheses(meshes, [R0] * len(meshes), t0, crop, camera, settings,
+                                 settings.iterations)
+
+    for found in in_parallel(batch, range(0, settings.hypotheses, settings.batch), meshes):
         for i, f in enumerate(found):
             candidate = best_hypothesis(f)
             if candidate[0] < best[i][0]:

@@ -32,6 +32,7 @@ from recon.optimize.pose_search import (
     best_hypothesis,
     finish,
     hull_vertices,
+    in_parallel,
     initial_translations,
     placed,
     random_rotations,
@@ -62,15 +63,15 @@ def score_hypotheses(meshes: Sequence[tuple[Tensor, Tensor]], R0: Tensor,
                      settings: PoseSearchSettings) -> list[Tensor]:
     """Per mesh, (N,) the search loss of each starting hypothesis (R0 (N, 3, 3), t0[i]
     (N, 3)): one forward render per hypothesis, ``settings.batch`` per mesh at a time."""
-    scores: list[list[Tensor]] = [[] for _ in meshes]
-    with torch.no_grad():
-        for start in range(0, len(R0), settings.batch):
-            part = slice(start, start + settings.batch)
+    def batch(start: int) -> list[Tensor]:
+        part = slice(start, start + settings.batch)
+        with torch.no_grad():
             worlds = [placed(R0[part], v, t[part]) for (v, _), t in zip(meshes, t0, strict=True)]
             loss = search_losses(worlds, [f for _, f in meshes], crop, camera, settings)
-            for i, chunk in enumerate(torch.split(loss, [len(w) for w in worlds])):
-                scores[i].append(chunk)
-    return [torch.cat(s) for s in scores]
+        return list(torch.split(loss, [len(w) for w in worlds]))
+
+    found = in_parallel(batch, range(0, len(R0), settings.batch), meshes)
+    return [torch.cat([f[i] for f in found]) for i in range(len(meshes))]
 
 
 def survivors(scores: Tensor, count: int) -> Tensor:

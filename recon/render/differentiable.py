@@ -77,11 +77,16 @@ def render_meshes(vertices: torch.Tensor | Sequence[torch.Tensor],
     Returns a :class:`RenderOutput` (silhouette and depth None when not requested).
     """
     vertex_list, face_list = as_mesh_lists(vertices, faces)
+    padded = isinstance(vertices, torch.Tensor)
     if not isinstance(camera, Camera):
         vertex_list, camera = _one_camera(vertex_list, camera)
+        padded = False
     check_camera(camera)
     topology = pack_topology(face_list, [len(v) for v in vertex_list])
-    verts = torch.cat(vertex_list) if len(vertex_list) > 1 else vertex_list[0]  # (N, 3)
+    if padded:  # (B, V, 3): one view, not B pieces concatenated (nor B autograd nodes)
+        verts = vertices.reshape(-1, 3)
+    else:
+        verts = torch.cat(vertex_list) if len(vertex_list) > 1 else vertex_list[0]  # (N, 3)
     num_faces, num_edges = len(topology.faces), len(topology.edge_vertices)
     if max(num_faces, num_edges) > INDEX_MASK:
         raise input_error("render", "faces", num_faces, f"at most {INDEX_MASK} faces in all")

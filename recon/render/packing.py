@@ -92,7 +92,11 @@ def as_mesh_lists(vertices: torch.Tensor | Sequence[torch.Tensor],
     if len(face_list) != len(vertex_list):
         raise input_error("render", "faces", f"{len(face_list)} meshes",
                           f"one face tensor per mesh ({len(vertex_list)})")
-    for i, (v, f) in enumerate(zip(vertex_list, face_list, strict=True)):
+    # One padded tensor of meshes sharing one faces tensor: every mesh checks alike.
+    shared = isinstance(vertices, torch.Tensor) and isinstance(faces, torch.Tensor) \
+        and faces.dim() == 2
+    for i, (v, f) in enumerate(zip(vertex_list[:1] if shared else vertex_list,
+                                   face_list, strict=False)):
         if not isinstance(v, torch.Tensor) or v.dim() != 2 or v.shape[1] != 3:
             raise input_error("render", f"vertices[{i}] shape", getattr(v, "shape", v),
                               "a (V, 3) float tensor")
@@ -168,8 +172,14 @@ def mesh_topology(faces: torch.Tensor, num_vertices: int, index: int = 0) -> Mes
 
 def pack_topology(face_list: list[torch.Tensor], num_vertices: list[int]) -> PackedTopology:
     """Topologies of B meshes packed into one with global indices (cached)."""
-    topologies = [mesh_topology(f, n, i)
-                  for i, (f, n) in enumerate(zip(face_list, num_vertices, strict=True))]
+    # Many copies of one mesh (a pose search's hypotheses) look their topology up once.
+    seen: dict[tuple[int, int], MeshTopology] = {}
+    topologies = []
+    for i, (f, n) in enumerate(zip(face_list, num_vertices, strict=True)):
+        topology = seen.get((id(f), n))
+        if topology is None:
+            topology = seen[id(f), n] = mesh_topology(f, n, i)
+        topologies.append(topology)
     key = tuple(id(t) for t in topologies) + tuple(num_vertices)
     packed = _packed_cache.get(key)
     if packed is not None:
