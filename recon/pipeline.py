@@ -152,7 +152,7 @@ def reconstruct_scene(inp: SceneInput, cfg, tracker=None, cache: DiskCache | Non
     init = to_scene(inp, people, objects, model, stage="init", initial=True)
 
     if settings.ground_first is not None and people:
-        stages.append(ground_first(people, objects, inp.camera, settings))
+        stages.append(ground_first(people, objects, inp.camera, settings, cache))
     callback = _callback(tracker)
     if settings.humans_enabled and len(people) > 1:
         with PeakMemory(device) as m_humans:

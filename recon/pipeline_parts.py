@@ -333,8 +333,8 @@ def to_scene(inp, people: list[Person], objects: list[ObjectFit], model, stage: 
                  meta={"stage": stage, "scene": inp.name, "initial": initial})
 
 
-def ground_first(people: list[Person], objects: list[ObjectFit], camera, settings: StageSettings
-                 ) -> StageRecord:
+def ground_first(people: list[Person], objects: list[ObjectFit], camera, settings: StageSettings,
+                 cache: DiskCache | None = None) -> StageRecord:
     """Ours' ground_first, in place on ``people``: the plane fitted to the regressed soles of
     the people judged standing, each inlier slid along its viewing rays onto it by its share
     of the residual (``recon.extras.ground_support.place_on_ground``, people only). People the
@@ -342,24 +342,34 @@ def ground_first(people: list[Person], objects: list[ObjectFit], camera, setting
     makes them) are not candidates. A placed person's ``scale_ref`` becomes its new scale, so
     the person-scale prior of the later stages holds it on the plane rather than pulling it
     back to the regressor's depth. The record's meta holds the plane, the decisions and the
-    moves (``ground_plane``) for the recording."""
+    moves (``ground_plane``) for the recording. Shared through ``cache`` like the optimisation
+    stages (``recon.stage_cache.run_stage``): the jobs of a sweep fit one plane per scene."""
     from recon.extras.contact_evidence import decide_contacts, supported_people
     from recon.extras.ground_support import place_on_ground
     from recon.optimize.common import Timer
     from recon.optimize.joint import ground_meta
+    from recon.stage_cache import run_stage
 
-    record = StageRecord("ground")
-    with Timer() as timer:
-        supported: set[int] = set()
-        decision = settings.joint.contact_decision if settings.joint is not None else None
-        if decision is not None and people and objects:
-            K = torch.as_tensor(camera.K, dtype=torch.float32, device=people[0].t0.device)
-            supported = supported_people(decide_contacts(people, objects, K, *decision))
-        placed_objects = objects if settings.ground_first.objects else []
-        rec = place_on_ground(people, placed_objects, camera, settings.ground_first, supported)
-        for p in people:  # the plane is evidence: the scale prior now holds people there
-            if p.id in rec.moved:
-                p.scale_ref = float(torch.exp(p.log_s))
-    record.meta["ground_plane"] = ground_meta(rec)
-    record.seconds = timer.seconds
+    decision = settings.joint.contact_decision if settings.joint is not None else None
+
+    def run(_callback) -> StageRecord:
+        record = StageRecord("ground")
+        with Timer() as timer:
+            supported: set[int] = set()
+            if decision is not None and people and objects:
+                K = torch.as_tensor(camera.K, dtype=torch.float32, device=people[0].t0.device)
+                supported = supported_people(decide_contacts(people, objects, K, *decision))
+            placed_objects = objects if settings.ground_first.objects else []
+            rec = place_on_ground(people, placed_objects, camera, settings.ground_first,
+                                  supported)
+        record.meta["ground_plane"] = ground_meta(rec)
+        record.seconds = timer.seconds
+        return record
+
+    record = run_stage("ground", run, people, objects, camera,
+                       (settings.ground_first, decision), cache, None)
+    moved = record.meta["ground_plane"]["moved"]
+    for p in people:  # the plane is evidence: the scale prior now holds people there
+        if p.id in moved:
+            p.scale_ref = float(torch.exp(p.log_s))
     return record

@@ -36,7 +36,8 @@ _METHOD_CODE = ("optimize", "losses", "render", "perception", "bodies", "objects
 # directly or not (its import closure inside ``recon``), and on nothing else but its inputs
 STAGE_MODULES = {"humans": "recon.optimize.humans", "joint": "recon.optimize.joint",
                  "object_fits": "recon.optimize.objects", "sdf": "recon.losses.sdf",
-                 "inpaint": "recon.perception.inpaint"}
+                 "inpaint": "recon.perception.inpaint",
+                 "ground": "recon.pipeline_parts"}  # ours' ground_first (with its contacts)
 
 
 @lru_cache(maxsize=1)

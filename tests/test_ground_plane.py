@@ -6,6 +6,7 @@ their true depths, the rider stays."""
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 
 import pytest
@@ -277,6 +278,38 @@ def test_ground_first_slides_regressed_people_towards_their_true_depth(body_mode
     # the later stages' person-scale prior holds each person where the plane put it
     assert all(p.scale_ref == pytest.approx(math.exp(float(p.log_s))) for p in people)
     assert any(p.scale_ref != 1.0 for p in people)
+
+
+def test_ground_first_from_the_cache_leaves_people_as_fitting_does(body_model, tmp_path):
+    """A sweep's second job takes the plane from the disk cache: every person's scale and
+    scale_ref, and the record's plane and moves, are what the fit gave, bit for bit."""
+    from recon.cache import DiskCache
+    from recon.config import compose_config
+    from recon.pipeline_parts import ground_first, stage_settings
+    from recon.scene import Camera
+
+    camera = Camera.default(640, 480)
+    spots = {"h0": (-1.2, 5.0, 1.08), "h1": (0.4, 6.0, 0.94), "h2": (1.5, 7.5, 0.93)}
+
+    def people():
+        out = []
+        for i, (x, z, k) in spots.items():
+            p = _person(body_model, "standing", x, z, 1.0, i, camera)
+            out.append(dataclasses.replace(p, body_full=k * p.body_full,
+                                           body_proxy=k * p.body_proxy, t0=k * p.t0))
+        return out
+
+    settings = stage_settings(compose_config(
+        ["tracker=none", "method.extras.ground_first.enabled=true"]))
+    cache = DiskCache(tmp_path)
+    fitted, served = people(), people()
+    first = ground_first(fitted, [], camera, settings, cache)
+    second = ground_first(served, [], camera, settings, cache)
+    assert (cache.misses, cache.hits) == (1, 1) and second.meta["cached"] is True
+    assert second.meta["ground_plane"] == json.loads(json.dumps(first.meta["ground_plane"]))
+    assert set(first.meta["ground_plane"]["moved"]) == set(spots)
+    for a, b in zip(fitted, served, strict=True):
+        assert torch.equal(a.log_s, b.log_s) and a.scale_ref == b.scale_ref != 1.0
 
 
 def _board_on_plane(camera, x: float, z_level: float, k: float):

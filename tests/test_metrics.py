@@ -147,6 +147,37 @@ def test_relative_form_against_the_initial_scene():
     assert m["E_HO-col_rel"] is None
 
 
+def test_cached_scoring_is_scoring_and_a_changed_scene_is_scored_again(tmp_path):
+    from eval.metrics.score import score_scene_cached
+    from recon.cache import DiskCache
+
+    init = [box_instance("a", "human", [0.4, 0.4, 0.4], [0.0, 0.0, 3.0]),
+            box_instance("b", "human", [0.6, 0.6, 0.6], [0.45, 0.0, 3.0])]
+    zbuffer_masks(init)
+    final = [box_instance("a", "human", [0.4, 0.4, 0.4], [0.0, 0.0, 2.5]),
+             box_instance("b", "human", [0.6, 0.6, 0.6], [0.45, 0.0, 3.0])]
+    for f, i in zip(final, init, strict=True):
+        f.mask = i.mask
+    cache = DiskCache(tmp_path)
+    plain = score_scene(Scene(CAMERA, final), gt=Scene(CAMERA, init), init=Scene(CAMERA, init))
+    first = score_scene_cached(Scene(CAMERA, final), Scene(CAMERA, init), Scene(CAMERA, init),
+                               cache)
+    assert (cache.hits, cache.misses) == (0, 2)  # the result with its truth, the init alone
+    again = score_scene_cached(Scene(CAMERA, final), Scene(CAMERA, init), Scene(CAMERA, init),
+                               cache)
+    assert (cache.hits, cache.misses) == (2, 2)
+    assert first == plain and again == plain
+    assert plain["E_H-col"] == 0.0 and plain["E_H-col_init"] == 100.0
+    # one vertex moved, one mask pixel changed: scored again, not served
+    final[0].vertices = final[0].vertices + np.float32([0.0, 0.0, 0.45])
+    moved = score_scene_cached(Scene(CAMERA, final), init=Scene(CAMERA, init), cache=cache)
+    assert cache.misses == 3 and moved["E_H-col"] == 100.0
+    final[1].mask = final[1].mask.copy()
+    final[1].mask[0, 0] = not final[1].mask[0, 0]
+    score_scene_cached(Scene(CAMERA, final), init=Scene(CAMERA, init), cache=cache)
+    assert cache.misses == 4
+
+
 def test_average_over_images_skips_unavailable_values():
     avg = average_over_images([
         {"E_H-col": 50.0, "E_H-depth": None, "n_pairs_H": 2},

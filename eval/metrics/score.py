@@ -8,7 +8,11 @@ its instances carry a visible mask; collisions need only the meshes.
 
 from __future__ import annotations
 
+import functools
+import hashlib
+import json
 from dataclasses import asdict, dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -56,6 +60,63 @@ def score_scene(scene: Scene, gt: Scene | None = None, init: Scene | None = None
     """Flat metric dict of ``scene``; see :func:`score_scene_detailed`."""
     return score_scene_detailed(scene, gt, init, col_tol, box_expansion, voxel,
                                 same_layer_m).metrics
+
+
+def score_scene_cached(scene: Scene, gt: Scene | None = None, init: Scene | None = None,
+                       cache=None) -> dict[str, float | None]:
+    """``score_scene(scene, gt, init)`` with each scoring kept in ``cache`` (a
+    ``recon.cache.DiskCache``; None or disabled: computed): the scene with its ground truth,
+    and the initialisation alone, each under a key of everything scoring reads (the camera,
+    every instance's id, kind, category, vertices, faces, mask, box, score and meta, the
+    same of the ground truth) and of the scoring code. The jobs of a sweep share one
+    initialisation per scene, and ablations that leave a scene's result unchanged share its
+    scoring: the same metrics as scoring again (floats through JSON, which round-trips them)."""
+    metrics = _scored(scene, gt, cache)
+    if init is not None:
+        metrics.update(relative_metrics(metrics, _scored(init, None, cache)))
+    return metrics
+
+
+def _scored(scene: Scene, gt: Scene | None, cache) -> dict[str, float | None]:
+    if cache is None or not cache.enabled:
+        return score_scene(scene, gt)
+    from recon.cache import content_key
+
+    key = content_key("metrics", _scoring_code_version(), *_scene_parts(scene),
+                      *(_scene_parts(gt) if gt is not None else ["no ground truth"]))
+    data = cache.get_or_compute("metrics", key, lambda: {
+        "metrics": np.array(json.dumps(score_scene(scene, gt)))})
+    return json.loads(str(data["metrics"]))
+
+
+def _scene_parts(scene: Scene) -> list:
+    """Everything of a scene the metrics can read, as content_key parts (arrays at the top
+    level, so that their bytes are hashed, not an elided repr)."""
+    cam = scene.camera
+    parts: list = [[cam.f, cam.cx, cam.cy, cam.width, cam.height], len(scene.instances)]
+    for inst in scene.instances:
+        parts += [inst.id, str(inst.kind), inst.category, np.asarray(inst.vertices),
+                  np.asarray(inst.faces),
+                  "no mask" if inst.mask is None else np.packbits(np.asarray(inst.mask)),
+                  None if inst.mask is None else list(np.shape(inst.mask)),
+                  None if inst.bbox is None else [float(v) for v in inst.bbox], inst.score]
+        for name in sorted(inst.meta):
+            value = inst.meta[name]
+            parts += [name, value if isinstance(value, np.ndarray) else json.dumps(
+                value, sort_keys=True, default=lambda v: np.asarray(v).tolist())]
+    return parts
+
+
+@functools.cache
+def _scoring_code_version() -> str:
+    """A hash of the sources scoring runs (this package's import closure, recon's scene)."""
+    import recon.scene
+    from recon.stage_cache import import_closure
+
+    h = hashlib.sha256()
+    for f in [*import_closure("eval.metrics.score"), Path(recon.scene.__file__)]:
+        h.update(f.name.encode() + b"\0" + f.read_bytes() + b"\0")
+    return h.hexdigest()[:16]
 
 
 def score_scene_detailed(scene: Scene, gt: Scene | None = None, init: Scene | None = None,

@@ -151,7 +151,7 @@ def _run_scenes(cfg: DictConfig, layout: JobLayout, status: JobStatus,
 
 def run_scene(ctx: JobContext, folder: Path) -> SceneStatus:
     """One scene through the pipeline; a failure becomes a failed SceneStatus."""
-    from eval.metrics import score_scene
+    from eval.metrics.score import score_scene_cached
     from recon.pipeline import load_scene_input, reconstruct_scene
 
     name = folder.name
@@ -163,7 +163,8 @@ def run_scene(ctx: JobContext, folder: Path) -> SceneStatus:
                                     device=ctx.device)
         write_scene_outputs(ctx.layout, name, inp.image, outcome.init, outcome.result,
                             outcome.stages)
-        metrics = score_scene(outcome.result, gt=inp.gt, init=outcome.init)
+        metrics = score_scene_cached(outcome.result, gt=inp.gt, init=outcome.init,
+                                     cache=ctx.cache)
         write_scene_metrics(ctx.layout, name, metrics)
         ctx.tracker.log_metrics(metrics)
         ctx.tracker.end_scene()
