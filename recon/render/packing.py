@@ -2,11 +2,13 @@
 its edge topology, which the rasterisers and the differentiable stage share.
 
 Edge topology depends on the faces only; it is computed once per faces tensor and cached
-(the cache compares contents, so in-place edits or reused memory are safe).
+(the cache compares contents, so in-place edits or reused memory are safe; a lock keeps it
+whole when threads render at once, as the pose search's batches do).
 """
 
 from __future__ import annotations
 
+import threading
 import weakref
 from collections import OrderedDict
 from collections.abc import Sequence
@@ -21,6 +23,7 @@ from recon.scene import Camera
 _CACHE_SIZE = 64
 _topology_cache: OrderedDict[tuple, list[_CacheEntry]] = OrderedDict()
 _packed_cache: OrderedDict[tuple, PackedTopology] = OrderedDict()
+_lock = threading.RLock()
 
 
 @dataclass(frozen=True)
@@ -143,6 +146,11 @@ def _edge_topology(faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def mesh_topology(faces: torch.Tensor, num_vertices: int, index: int = 0) -> MeshTopology:
     """Validated, cached edge topology of one (F, 3) faces tensor."""
+    with _lock:
+        return _mesh_topology(faces, num_vertices, index)
+
+
+def _mesh_topology(faces: torch.Tensor, num_vertices: int, index: int) -> MeshTopology:
     key = (faces.device, tuple(faces.shape), faces.data_ptr(), num_vertices)
     for entry in _topology_cache.get(key, []):
         # The same, unmodified tensor object; else compare contents.
@@ -172,6 +180,11 @@ def mesh_topology(faces: torch.Tensor, num_vertices: int, index: int = 0) -> Mes
 
 def pack_topology(face_list: list[torch.Tensor], num_vertices: list[int]) -> PackedTopology:
     """Topologies of B meshes packed into one with global indices (cached)."""
+    with _lock:
+        return _pack_topology(face_list, num_vertices)
+
+
+def _pack_topology(face_list: list[torch.Tensor], num_vertices: list[int]) -> PackedTopology:
     # Many copies of one mesh (a pose search's hypotheses) look their topology up once.
     seen: dict[tuple[int, int], MeshTopology] = {}
     topologies = []
