@@ -338,6 +338,9 @@ def test_ablation_grid_sweeps_every_ablation_and_three_thresholds():
     params = cfg.hydra.sweeper.params
     assert params["ablation"] == "glob(*)"
     assert params["occlusion.iou_threshold"] == "0.0,0.1,0.3"
+    # tau outermost (the basic sweeper's product follows the keys' order): parallel workers
+    # run different ablations at one tau, never one stage twice at once
+    assert list(params) == ["occlusion.iou_threshold", "ablation"]
     assert cfg.name == "ablation_grid" and cfg.hydra.sweep.dir == "multirun/ablation_grid"
 
 
