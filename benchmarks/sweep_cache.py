@@ -69,8 +69,9 @@ def sweep(name: str, args: argparse.Namespace, conf: Path, data: Path, work: Pat
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--count", type=int, default=2, help="scenes in the generated suite")
-    parser.add_argument("--data", type=Path, help="an existing folder of scene folders")
-    parser.add_argument("--builtin", metavar="SPLIT", help="every scene of this split of the "
+    scenes = parser.add_mutually_exclusive_group()
+    scenes.add_argument("--data", type=Path, help="an existing folder of scene folders")
+    scenes.add_argument("--builtin", metavar="SPLIT", help="every scene of this split of the "
                         "built-in suite (e.g. test)")
     parser.add_argument("--ablations", default="all",
                         help="'all' (conf/ablation) or a comma-separated list of them")

@@ -42,6 +42,19 @@ def zbuffer_masks(instances: list[Instance]) -> None:
         inst.mask = covered & (nearest == k)
 
 
+def colliding_then_apart() -> tuple[list[Instance], list[Instance]]:
+    """Two people whose boxes interpenetrate (the initialisation, with true visible masks)
+    and the same two with a moved 0.5 m nearer, apart (the result, the same detections)."""
+    init = [box_instance("a", "human", [0.4, 0.4, 0.4], [0.0, 0.0, 3.0]),
+            box_instance("b", "human", [0.6, 0.6, 0.6], [0.45, 0.0, 3.0])]
+    zbuffer_masks(init)
+    final = [box_instance("a", "human", [0.4, 0.4, 0.4], [0.0, 0.0, 2.5]),
+             box_instance("b", "human", [0.6, 0.6, 0.6], [0.45, 0.0, 3.0])]
+    for f, i in zip(final, init, strict=True):
+        f.mask = i.mask  # the same detections
+    return init, final
+
+
 def front_and_back(kind_b="human") -> list[Instance]:
     """a at z = 3 in front of b at z = 4, their images overlapping, meshes apart."""
     return [box_instance("a", "human", [0.5, 0.8, 0.3], [0.0, 0.0, 3.0]),
@@ -132,13 +145,7 @@ def test_relative_form_against_the_initial_scene():
     assert relative(25.0, 50.0) == 50.0
     assert relative(10.0, 0.0) is None and relative(None, 5.0) is None
     assert relative(3.0, None) is None
-    init = [box_instance("a", "human", [0.4, 0.4, 0.4], [0.0, 0.0, 3.0]),
-            box_instance("b", "human", [0.6, 0.6, 0.6], [0.45, 0.0, 3.0])]
-    zbuffer_masks(init)
-    final = [box_instance("a", "human", [0.4, 0.4, 0.4], [0.0, 0.0, 2.5]),
-             box_instance("b", "human", [0.6, 0.6, 0.6], [0.45, 0.0, 3.0])]
-    for f, i in zip(final, init, strict=True):
-        f.mask = i.mask  # the same detections
+    init, final = colliding_then_apart()
     m = score_scene(Scene(CAMERA, final), init=Scene(CAMERA, init))
     assert m["E_H-col_init"] == 100.0 and m["E_H-col"] == 0.0 and m["E_H-col_rel"] == 0.0
     assert m["H-vol_cm3_rel"] == 0.0
@@ -151,13 +158,7 @@ def test_cached_scoring_is_scoring_and_a_changed_scene_is_scored_again(tmp_path)
     from eval.metrics.score import score_scene_cached
     from recon.cache import DiskCache
 
-    init = [box_instance("a", "human", [0.4, 0.4, 0.4], [0.0, 0.0, 3.0]),
-            box_instance("b", "human", [0.6, 0.6, 0.6], [0.45, 0.0, 3.0])]
-    zbuffer_masks(init)
-    final = [box_instance("a", "human", [0.4, 0.4, 0.4], [0.0, 0.0, 2.5]),
-             box_instance("b", "human", [0.6, 0.6, 0.6], [0.45, 0.0, 3.0])]
-    for f, i in zip(final, init, strict=True):
-        f.mask = i.mask
+    init, final = colliding_then_apart()
     cache = DiskCache(tmp_path)
     plain = score_scene(Scene(CAMERA, final), gt=Scene(CAMERA, init), init=Scene(CAMERA, init))
     first = score_scene_cached(Scene(CAMERA, final), Scene(CAMERA, init), Scene(CAMERA, init),
