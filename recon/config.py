@@ -70,7 +70,8 @@ EXTRAS = ("pruned_search", "subset_bound", "visible_rotation", "depth_search", "
 # Extras of ours that are switched off until they earn their place on the tuning split (no
 # ablation: `method.extras.<name>.enabled=true` tries one).
 OPTIONAL_EXTRAS = ("ground_plane", "depth_prior", "joint_humans", "proxy_depth",
-                   "short_schedule", "uncertain_steps", "along_rays", "occluders_hold")
+                   "short_schedule", "uncertain_steps", "along_rays", "occluders_hold",
+                   "subset_energy")
 DETECTORS = ("colour_key", "coco")
 BODY_MODELS = ("anny", "smplx")
 INPAINTERS = ("telea", "ns", "biharmonic", "exemplar")
@@ -291,7 +292,7 @@ _EXTRA_RANGES = {  # (extra, key): (lo, hi)
     ("near_person", "min_move"): (0.0, 1.0),
     ("pruned_search", "hypotheses"): (1, None), ("pruned_search", "survivors"): (1, None),
     ("pruned_search", "iterations"): (0, None), ("subset_bound", "reach"): (0.0, None),
-    ("visible_rotation", "iterations"): (0, None),
+    ("visible_rotation", "iterations"): (0, None), ("subset_energy", "keep"): (1, 64),
     ("ground_plane", "people_sigma"): (1e-3, None), ("ground_plane", "object_sigma"): (1e-3, None),
     ("ground_plane", "gate"): (0.0, None), ("ground_plane", "weight"): (0.0, None),
     ("contact_evidence", "weight"): (0.0, None), ("contact_evidence", "delta"): (1e-4, None),

@@ -364,6 +364,18 @@ class UncertainStepsExtra:
 
 
 @dataclass
+class SubsetEnergyExtra:
+    """Between the human and joint stages: each object's occluder subset is chosen by the
+    scene's joint energy among the object stage's ``keep`` best fits (and the plain one),
+    every fit's silhouette scored on the detected mask with the plain candidate's eta
+    (``recon.optimize.subset_energy``)."""
+
+    enabled: bool = False
+    keep: int = 2  # the object stage's best fits compared (its winner first)
+    at: str = "start"  # scored before the joint stage (start) or after it, run per fit (end)
+
+
+@dataclass
 class Extras:
     """What ours adds to the paper; each is switched here and ablated by its own file."""
 
@@ -389,6 +401,7 @@ class Extras:
     uncertain_steps: UncertainStepsExtra = field(default_factory=UncertainStepsExtra)
     along_rays: AlongRaysExtra = field(default_factory=AlongRaysExtra)
     occluders_hold: OccludersHoldExtra = field(default_factory=OccludersHoldExtra)
+    subset_energy: SubsetEnergyExtra = field(default_factory=SubsetEnergyExtra)
 
 
 @dataclass

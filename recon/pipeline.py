@@ -34,6 +34,7 @@ from recon.optimize.peak_memory import PeakMemory
 from recon.optimize.state import ObjectFit, Person
 from recon.pipeline_parts import (
     build_people,
+    choose_subsets,
     detect,
     fit_objects,
     grids_for_objects,
@@ -162,14 +163,21 @@ def reconstruct_scene(inp: SceneInput, cfg, tracker=None, cache: DiskCache | Non
                 people, [], inp.camera, settings.humans, cache, callback)
         record.peak_mb = m_humans.peak_mb
         stages.append(record)
+    def run_joint(cb) -> StageRecord:
+        object_grids = grids_for_objects(objects, cache)
+        return run_stage(
+            "joint", lambda c: optimise_joint(people, objects, person_grids, object_grids,
+                                              inp.camera, settings.joint, c),
+            people, objects, inp.camera, settings.joint, cache, cb)
+
+    if settings.subset_energy is not None and objects:
+        keep, at = settings.subset_energy
+        stages.append(choose_subsets(people, objects, person_grids, inp.camera, settings,
+                                     cache, device,
+                                     (lambda: run_joint(None)) if at == "end" else None))
     if settings.joint_enabled and (people or objects):
         with PeakMemory(device) as m_joint:
-            object_grids = grids_for_objects(objects, cache)
-            record = run_stage(
-                "joint", lambda cb: optimise_joint(people, objects, person_grids,
-                                                   object_grids, inp.camera, settings.joint,
-                                                   cb),
-                people, objects, inp.camera, settings.joint, cache, callback)
+            record = run_joint(callback)
         record.peak_mb = m_joint.peak_mb
         stages.append(record)
     result = to_scene(inp, people, objects, model, stage="result", initial=False)

@@ -299,12 +299,70 @@ def fit_objects(inp, detections, library, settings: StageSettings, cache, device
         fit = object_fit(f"obj{k}", det.category, library.get(result.exemplar), result,
                          det.mask, inp.camera, float(prior.mean), float(prior.std), device)
         fit.occluders = tuple(person_of[j] for j in fit.subset if j in person_of)
+        if settings.subset_energy is not None:
+            fit.alternatives = tuple(
+                _alternative(f"obj{k}", det, library, f, inp.camera, prior, person_of, device)
+                for f in alternatives(tried, chosen, settings.subset_energy[0],
+                                      settings.objects.subset_rule))
         fits.append(fit)
         if tracker is not None:
             with torch.no_grad():
                 tracker.log_mesh(f"objects/{fit.id}", fit.world().cpu().numpy(),
                                  fit.faces.cpu().numpy())
     return fits, record
+
+
+def alternatives(tried: list[FitResult], chosen: int, keep: int, rule: str
+                 ) -> list[FitResult]:
+    """Ours' subset_energy: the fits after the chosen one among the ``keep`` best of
+    ``tried`` by ``rule``, and the plain candidate's (no occluder removed) if not among them."""
+    from functools import cmp_to_key
+
+    from recon.optimize.subset_rule import better
+
+    order = sorted(range(len(tried)), key=cmp_to_key(
+        lambda a, b: -1 if better(tried[a], tried[b], rule) else
+        (1 if better(tried[b], tried[a], rule) else a - b)))
+    order.remove(chosen)
+    out = order[: max(keep - 1, 0)]
+    plain = next((i for i, f in enumerate(tried) if not f.candidate.subset), None)
+    if plain is not None and plain != chosen and plain not in out:
+        out.append(plain)
+    return [tried[i] for i in out]
+
+
+def _alternative(object_id: str, det, library, result: FitResult, camera, prior, person_of,
+                 device) -> ObjectFit:
+    fit = object_fit(object_id, det.category, library.get(result.exemplar), result, det.mask,
+                     camera, float(prior.mean), float(prior.std), device)
+    fit.occluders = tuple(person_of[j] for j in fit.subset if j in person_of)
+    return fit
+
+
+def choose_subsets(people: list[Person], objects: list[ObjectFit], person_grids, camera,
+                   settings: StageSettings, cache: DiskCache | None, device,
+                   run_joint=None) -> StageRecord:
+    """Ours' subset_energy, in place on ``objects``: each object takes the fit of lowest joint
+    energy among its own and its alternatives (``recon.optimize.subset_energy``), scored as
+    the scene is or, with ``run_joint`` (the joint stage, in place), after it; the record's
+    ``meta`` names each object's energies and choice."""
+    from recon.optimize.collision_ramp import collision_factor
+    from recon.optimize.common import Timer
+    from recon.optimize.subset_energy import choose_by_energy, scene_energy
+
+    joint = settings.joint
+    # scored after the joint stage: its collision terms at their last weight
+    factor = 1.0 if run_joint is None else collision_factor(
+        joint.collision_ramp, joint.iterations - 1, joint.iterations)
+    record = StageRecord("subset_energy")
+    with Timer() as timer:
+        record.meta["choices"] = choose_by_energy(
+            people, objects,
+            lambda: scene_energy(people, objects, lambda o: _grid(o.vertices, o.faces, cache),
+                                 person_grids, camera, joint.loss, device, factor),
+            run_joint)
+    record.seconds = timer.seconds
+    return record
 
 
 def to_scene(inp, people: list[Person], objects: list[ObjectFit], model, stage: str,

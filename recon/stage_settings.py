@@ -30,6 +30,10 @@ class StageSettings:
     detector: str = "colour_key"  # data.detector: what re-detects on inpainted crops
     # ours' ground_first: people placed on the fitted ground before the human stage (None: off)
     ground_first: GroundSettings | None = None
+    # ours' subset_energy: (the object stage's best fits kept per object, "start" | "end":
+    # the scene's energy before the joint stage or after it) for the joint energy to choose
+    # among before the joint stage (None: off, the subset rule's winner stays)
+    subset_energy: tuple[int, str] | None = None
 
 
 def stage_settings(cfg) -> StageSettings:
@@ -52,9 +56,15 @@ def stage_settings(cfg) -> StageSettings:
         ground_first = GroundSettings(float(g.people_sigma), float(g.object_sigma),
                                       float(g.gate), objects=bool(g.objects),
                                       objects_in_fit=False, min_people=int(g.min_people))
+    subset_energy = None
+    if _on(cfg, "subset_energy") and bool(m.objects.occluder_subsets) and bool(m.joint.enabled):
+        at = str(m.extras.subset_energy.at)
+        if at not in ("start", "end"):
+            raise ReconError(f"method.extras.subset_energy.at: {at!r}; expected start or end")
+        subset_energy = (int(m.extras.subset_energy.keep), at)
     return StageSettings(humans_on, humans, objects,
                          bool(m.objects.occluder_subsets), bool(m.joint.enabled), joint,
-                         occlusion, str(cfg.data.detector), ground_first)
+                         occlusion, str(cfg.data.detector), ground_first, subset_energy)
 
 
 def _on(cfg, extra: str) -> bool:

@@ -50,7 +50,11 @@
 # - along_rays (recon.stage_settings): people move only along their viewing rays in the human
 #   and joint stages (their image position is evidence), not sideways (off);
 # - occluders_hold (recon.optimize.joint): a person an object is seen through holds its place
-#   in the joint stage; the object moves (off).
+#   in the joint stage; the object moves (off);
+# - subset_energy (recon.optimize.subset_energy): between the human and joint stages each
+#   object's occluder subset is chosen by the scene's joint energy among the object stage's
+#   `keep` best fits and the plain one, each silhouette scored on the detected mask with the
+#   plain eta (off).
 # The values below were chosen on the earlier re-implementation of the paper (synth-v1 and
 # synth-v2's tuning splits, figures in the comments); on the paper built on PHOSA's release
 # they are kept as they were, not re-tuned.
@@ -276,3 +280,14 @@ extras:
     min_overlap: 0.3
     min_visible: 0.3
     through: false
+  subset_energy:
+    # off: neither energy chooses better than the object stage's IoU rule on the tuning
+    # splits (recon-run method=ours data.split=tune-occluded data.suite_scenes=24
+    # method.extras.subset_energy.enabled=true [method.extras.subset_energy.at=end]):
+    # tune-occluded objects 0.347 / 0.314 m (mean / median) -> 0.342 / 0.290 at start (better
+    # in 5 scenes, worse in 6), PCDR 84.7 -> 76.4 %; at end 0.376 / 0.310 (better 0, worse 6);
+    # tune 0.294 / 0.288 -> 0.301 / 0.283 and 0.333 / 0.337 (docs/results.md, "Occluded
+    # objects"). Try it with method.extras.subset_energy.enabled=true
+    enabled: false
+    keep: 2
+    at: start  # the scene's energy before the joint stage (start) or after it, run per fit (end)

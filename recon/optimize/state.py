@@ -149,6 +149,9 @@ class ObjectFit:
     # ids of the people among the removed occluders: in front of the object where they overlap
     occluders: tuple[str, ...] = ()
     extent: float = 2.0  # longest dimension of the exemplar at scale 1 (m): PHOSA's units
+    # ours' subset_energy: the object stage's next-best fits of this object (ObjectFit, each
+    # with no alternatives), its rule's order; the joint energy chooses among them and this
+    alternatives: tuple = ()
 
     def world(self) -> Tensor:
         return self.pose.apply(self.vertices)
