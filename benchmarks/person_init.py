@@ -21,9 +21,10 @@ it by construction and the figure tells only whether BlazePose's bodies are adul
 the share of the fitted body's 12 limb joints (COCO's shoulders to ankles) whose projection
 lies in COCO's mask (grown by 2 % of the box's height: joints near an edge), which a wrong
 pose or placement lowers for either initialiser; the initialiser's time per person
-(GrabCut's, the same for both, apart). The table gives means over all people and over the
-people whose box is at least 100 pixels tall; then, on the people BlazePose initialised,
-its fit before and after the placement against the mask beside the silhouette fit.
+(GrabCut's, the same for both, apart). The table gives means (and the median mesh IoU)
+over all people and over the people whose box is at least 100 pixels tall; then, on the
+people BlazePose initialised, its fit before and after the placement against the mask
+beside the silhouette fit.
 ``--method`` runs one initialiser alone, so that ``/usr/bin/time -v`` gives its peak memory;
 the script prints its own peak RSS too.
 """
@@ -170,10 +171,10 @@ def _table(rows: list[dict], times: dict, grabcut_time: float, photos: int) -> N
     n_people = len({(r["photo"], r["person"]) for r in rows})
     print(f"{photos} photos, {n_people} people; GrabCut {grabcut_time / max(n_people, 1):.2f}"
           " s per person (the box setting's masks)\n")
-    print("| setting | initialiser | people | from BlazePose | mesh IoU (all) | mesh IoU "
+    print("| setting | initialiser | people | from BlazePose | mesh IoU (all) | median | mesh IoU "
           f"(box >= {TALL_PX} px) | joints in mask | height in {HEIGHT_RANGE[0]}-"
           f"{HEIGHT_RANGE[1]} m* | person mask IoU | s per person |")
-    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for setting in ("mask", "box"):
         for method in ("blazepose", "silhouette"):
             sel = [r for r in rows if r["setting"] == setting and r["method"] == method]
@@ -184,6 +185,7 @@ def _table(rows: list[dict], times: dict, grabcut_time: float, photos: int) -> N
             ok = np.mean([HEIGHT_RANGE[0] <= r["height"] <= HEIGHT_RANGE[1] for r in sel])
             print(f"| {setting} | {method} | {len(sel)} | {bp} | "
                   f"{np.mean([r['iou'] for r in sel]):.3f} | "
+                  f"{np.median([r['iou'] for r in sel]):.3f} | "
                   f"{np.mean(tall) if tall else float('nan'):.3f} ({len(tall)}) | "
                   f"{100 * np.mean([r['joints'] for r in sel]):.0f} % | "
                   f"{100 * ok:.0f} % | {np.mean([r['mask_iou'] for r in sel]):.3f} | "
