@@ -19,6 +19,9 @@ Scored ``at="start"`` the energy is the scene's as the human stage left it (one 
 evaluation per fit); ``at="end"`` the joint stage runs from each fit and its final state is
 scored (the collision terms at their last weight), the others' state restored between
 fits: the energy the joint stage itself would end at, for a joint stage per fit.
+
+Off in ours: on the tuning splits neither form chose better than the object stage's IoU rule
+(docs/results.md, "Occluded objects").
 """
 
 from __future__ import annotations
