@@ -16,15 +16,20 @@ that ``recon-run OVERRIDES`` would get:
   the regressor output matched to its box;
 - ``--synth N``: the first N scenes of the built-in synthetic suite (``data.split``).
 
-Prints one row per scene (people, objects, seconds per stage, CPU seconds, the object
+Prints one row per scene (people, objects, close pairs, seconds per stage, CPU seconds, the object
 stage's pose searches (one per distinct target, all its exemplars together), the peak memory
 of the stage that peaked, and the stage that dominates; the first scene runs once before,
 uncounted, so that one-off start-up is in no row), then, per objects count, how the
-total grows with people (seconds per added person between sizes). With ``--profile`` each
+total grows with people (seconds per added person and per added close pair, a pair of
+instances whose image boxes overlap, between sizes). With ``--profile`` each
 scene also runs under cProfile and the row names the dominant term among the renderer, the
 loss terms, SDF grids, re-detection and inpainting (largest cumulative time; nested calls of
 one group are counted once). Writes ``scaling.csv`` and ``scaling.png`` (total and stage
 seconds against people) under ``--out``.
+
+This machine's speed varies by about 2x over an hour (other tenants of its host): a
+yardstick, the median of 30 single-thread 384x384 float32 matrix products, is timed before
+and after the scenes and printed with them, so that two runs can be told apart by it.
 """
 
 from __future__ import annotations
@@ -132,7 +137,9 @@ def run_scene(folder: Path, cfg, profile: bool) -> dict:
     wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
     kinds = [i.kind for i in outcome.init.instances]
     row = {"scene": folder.name, "people": kinds.count("human"),
-           "objects": len(kinds) - kinds.count("human"), "total_s": wall, "cpu_s": cpu}
+           "objects": len(kinds) - kinds.count("human"),
+           "pairs": close_pairs([i.bbox for i in outcome.init.instances]),
+           "total_s": wall, "cpu_s": cpu}
     peaks = {}
     for record in outcome.stages:
         row[f"{record.name}_s"] = record.seconds
@@ -149,6 +156,13 @@ def run_scene(folder: Path, cfg, profile: bool) -> dict:
     return row
 
 
+def close_pairs(boxes: list) -> int:
+    """Unordered instance pairs whose image boxes overlap (the pairs a pairwise term can
+    touch, as the growth line counts them); instances without a box are left out."""
+    known = [b for b in boxes if b is not None]
+    return sum(box_iou(a, b) > 0.0 for k, a in enumerate(known) for b in known[k + 1:])
+
+
 def _sizes(text: str) -> list[int]:
     return [int(x) for x in text.split(",") if x.strip()]
 
@@ -159,8 +173,23 @@ def _fmt(value) -> str:
     return str(value)
 
 
+def yardstick() -> float:
+    """Milliseconds for one 384x384 float32 matrix product on one thread (median of 30):
+    the machine's speed at the time, printed beside the scenes' figures."""
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    a = torch.rand(384, 384, generator=torch.Generator().manual_seed(0))
+    times = []
+    for _ in range(33):
+        start = time.perf_counter()
+        a @ a
+        times.append(time.perf_counter() - start)
+    torch.set_num_threads(threads)
+    return 1e3 * sorted(times[3:])[len(times[3:]) // 2]
+
+
 def print_table(rows: list[dict], profile: bool) -> None:
-    cols = (["source", "scene", "people", "objects"] + [f"{s}_s" for s in STAGES]
+    cols = (["source", "scene", "people", "objects", "pairs"] + [f"{s}_s" for s in STAGES]
             + ["total_s", "cpu_s", "searches", "peak_mb", "peak_stage", "dominant_stage"]
             + (["dominant_term", "term_share"] if profile else []))
     print("| " + " | ".join(cols) + " |")
@@ -180,8 +209,12 @@ def print_growth(rows: list[dict]) -> None:
         steps = []
         for a, b in zip(items, items[1:], strict=False):
             if b["people"] > a["people"]:
-                per = (b["total_s"] - a["total_s"]) / (b["people"] - a["people"])
-                steps.append(f"{a['people']}->{b['people']}: {per:+.2f} s/person")
+                added = b["total_s"] - a["total_s"]
+                per = added / (b["people"] - a["people"])
+                pairs = b["pairs"] - a["pairs"]
+                per_pair = f", {added / pairs:+.2f} s per added close pair" if pairs > 0 else ""
+                steps.append(f"{a['people']}->{b['people']}: {per:+.2f} s/person "
+                             f"({pairs:+d} close pairs{per_pair})")
         print(f"objects={objects}: " + ("; ".join(steps) if steps else "one size only"))
 
 
@@ -260,6 +293,7 @@ def main() -> int:
         parser.error("nothing to run: give --photos, --base or --synth")
     # warm-up (not counted): warp's kernels, the body model and the library load once
     run_scene(jobs[0][1], compose_config([*base_cfg, *jobs[0][2]]), False)
+    before = yardstick()
     rows = []
     for source, folder, data in jobs:
         cfg = compose_config([*base_cfg, *data])
@@ -271,6 +305,8 @@ def main() -> int:
     print(f"\nrecon-run {' '.join(args.overrides) or '(defaults)'}, cold, "
           f"{torch.get_num_threads()} torch thread(s), {os.cpu_count()} CPUs, device "
           f"{compose_config(base_cfg).optim.device}")
+    print(f"machine yardstick (384x384 matmul, 1 thread): {before:.3f} ms before the scenes, "
+          f"{yardstick():.3f} ms after")
     print_table(rows, args.profile)
     print_growth(rows)
     keys = sorted({k for row in rows for k in row})

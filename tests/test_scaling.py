@@ -61,3 +61,21 @@ def test_peak_memory_is_the_stages_own():
     with PeakMemory("cpu") as small:
         np.ones(1024)
     assert big.peak_mb > small.peak_mb + 250
+
+
+def test_close_pairs_count_the_overlapping_boxes_once(scaling):
+    # a overlaps b and c; b and c are apart; d is alone; None is left out
+    boxes = [(0, 0, 10, 10), (5, 5, 15, 15), (8, -5, 12, 2), (100, 100, 110, 110), None]
+    assert scaling.close_pairs(boxes) == 2
+    assert scaling.close_pairs([(0, 0, 10, 10), (10, 0, 20, 10)]) == 0  # touching edges only
+    assert scaling.close_pairs([]) == 0
+
+
+def test_growth_is_per_person_and_per_close_pair(scaling, capsys):
+    rows = [{"source": "sub-scene", "objects": 1, "people": n, "pairs": pairs, "total_s": t}
+            for n, pairs, t in ((1, 0, 2.0), (4, 0, 5.0), (8, 4, 13.0))]
+    scaling.print_growth(rows + [{"source": "synth", "objects": 1, "people": 9, "pairs": 0,
+                                  "total_s": 99.0}])
+    out = capsys.readouterr().out.strip()
+    assert out == ("objects=1: 1->4: +1.00 s/person (+0 close pairs); "
+                   "4->8: +2.00 s/person (+4 close pairs, +2.00 s per added close pair)")
