@@ -24,9 +24,10 @@ pose or placement lowers for either initialiser; the initialiser's time per pers
 (GrabCut's, the same for both, apart). The table gives means (and the median mesh IoU)
 over all people and over the people whose box is at least 100 pixels tall; then, on the
 people BlazePose initialised, its fit before and after the placement against the mask
-beside the silhouette fit.
-``--method`` runs one initialiser alone, so that ``/usr/bin/time -v`` gives its peak memory;
-the script prints its own peak RSS too.
+beside the silhouette fit. People whose box meets the photo's edge (cut by the frame) are
+summarised apart; ``--rows FILE`` writes every person's row as CSV. ``--method`` runs one
+initialiser alone, so that ``/usr/bin/time -v`` gives its peak memory; the script prints
+its own peak RSS too.
 """
 
 from __future__ import annotations
@@ -61,6 +62,15 @@ def _grabcut(image: np.ndarray, boxes: list) -> tuple[list[np.ndarray], float]:
     start = time.perf_counter()
     made = BoxPromptedSegmenter([BoxPrompt("person", b) for b in boxes]).detect(image)
     return [d.mask for d in made], time.perf_counter() - start
+
+
+def _cut(mask: np.ndarray) -> bool:
+    """Whether the person's mask meets the photo's edge (the person runs on out of it), by
+    the rule the silhouette fit uses (``recon.inputs.silhouette_init.cut_edges``)."""
+    from recon.inputs.silhouette_init import cut_edges
+    from recon.scene import mask_bbox
+
+    return bool(cut_edges(mask_bbox(mask), mask.shape))
 
 
 def _iou(a: np.ndarray, b: np.ndarray) -> float:
@@ -107,6 +117,7 @@ def main() -> None:
                    default=Path(__file__).parents[1] / "recon" / "inputs" / "coco_persons")
     p.add_argument("--method", choices=("both", "blazepose", "silhouette"), default="both")
     p.add_argument("--limit", type=int, help="the first N photos only")
+    p.add_argument("--rows", type=Path, help="also write every person's row to this CSV")
     args = p.parse_args()
     logging.basicConfig(level=logging.ERROR)
     torch.set_num_threads(1)
@@ -143,6 +154,7 @@ def main() -> None:
                                  "source": said[k].get("source", "silhouette"),
                                  "fallback": said[k].get("fallback"),
                                  "tall": d.bbox[3] - d.bbox[1] >= TALL_PX,
+                                 "cut": _cut(d.mask),
                                  "iou": _iou(draw_human(model, h, photo.camera), d.mask),
                                  "height": float(heights[k]),
                                  "joints": _joints_in_mask(model, h, photo.camera, d.mask,
@@ -152,6 +164,13 @@ def main() -> None:
                                  "mask_iou": _iou(mask, d.mask)})
         print(f"{path.stem}: {len(people)} people", file=sys.stderr, flush=True)
     _table(rows, times, grabcut_time, len(photos))
+    if args.rows is not None:
+        import csv
+
+        with args.rows.open("w", newline="") as f:
+            writer = csv.DictWriter(f, fieldnames=list(rows[0]) if rows else ["photo"])
+            writer.writeheader()
+            writer.writerows(rows)
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"\npeak RSS of this process: {peak:.0f} MB (methods: {', '.join(methods)})")
 
@@ -194,6 +213,15 @@ def _table(rows: list[dict], times: dict, grabcut_time: float, photos: int) -> N
           "construction; the figure says only whether BlazePose's bodies are adult-sized. "
           "Joints in mask: the share of the fitted body's 12 limb joints projected into COCO's "
           f"mask (grown by {100 * JOINT_MARGIN:.0f} % of the box's height).")
+    for setting in ("mask", "box"):
+        cut = [r for r in rows if r["setting"] == setting and r["cut"]]
+        if cut:
+            print(f"\n{setting}: people whose box meets the photo's edge: " + "; ".join(
+                f"{method} {len(sel)}, mesh IoU {np.mean([r['iou'] for r in sel]):.3f} (median "
+                f"{np.median([r['iou'] for r in sel]):.3f}, from BlazePose "
+                f"{sum(r['source'] == 'blazepose' for r in sel)})"
+                for method in ("blazepose", "silhouette")
+                if (sel := [r for r in cut if r["method"] == method])))
     for setting in ("mask", "box"):
         bp = [r for r in rows if r["setting"] == setting and r["source"] == "blazepose"]
         retried = [r for r in bp if r["roi_scale"] not in (None, 1.1)]

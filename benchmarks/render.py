@@ -10,6 +10,7 @@ joint stage's ``sil`` term renders per object per step, dominated by per-call ov
 shaded 512 px picture.
 
     ANNY_CACHE_DIR=$HOME/.cache/anny .venv/bin/python benchmarks/render.py --repeats 10
+    python benchmarks/render.py --device cuda     # where a GPU is (timings synchronise it)
 """
 
 from __future__ import annotations
@@ -60,14 +61,19 @@ def objects() -> tuple[list[torch.Tensor], list[torch.Tensor]]:
             [torch.tensor(m.faces) for m, _ in meshes])
 
 
+_synchronise = lambda: None  # noqa: E731 - torch.cuda.synchronize when timing on CUDA
+
+
 def timed(function, repeats: int, warmup: int = 3) -> tuple[list[float], list[float]]:
     """Wall-clock and process CPU milliseconds of ``repeats`` calls after ``warmup``."""
     for _ in range(warmup):
         function()
     wall, cpu = [], []
     for _ in range(repeats):
+        _synchronise()
         start, start_cpu = time.perf_counter(), time.process_time()
         function()
+        _synchronise()
         wall.append((time.perf_counter() - start) * 1e3)
         cpu.append((time.process_time() - start_cpu) * 1e3)
     return wall, cpu
@@ -82,8 +88,10 @@ def side_by_side(first, second, repeats: int, warmup: int = 3):
     out = ([], []), ([], [])
     for _ in range(repeats):
         for function, (wall, cpu) in ((first, out[0]), (second, out[1])):
+            _synchronise()
             start, start_cpu = time.perf_counter(), time.process_time()
             function()
+            _synchronise()
             wall.append((time.perf_counter() - start) * 1e3)
             cpu.append((time.process_time() - start_cpu) * 1e3)
     return out
@@ -116,11 +124,12 @@ class PoseFit:
         self.body_centres = self.bodies.mean(1, keepdim=True)  # (4, 1, 3)
         self.object_centres = [v.mean(0) for v in objects]
         count = len(bodies) + len(objects)
-        self.translation = torch.zeros(count, 3, requires_grad=True)
-        self.rotation = torch.zeros(count, 3, requires_grad=True)
-        self.scale = torch.ones(count, requires_grad=True)
+        device = self.bodies.device
+        self.translation = torch.zeros(count, 3, device=device, requires_grad=True)
+        self.rotation = torch.zeros(count, 3, device=device, requires_grad=True)
+        self.scale = torch.ones(count, device=device, requires_grad=True)
         with torch.no_grad():
-            shifted = [v + torch.tensor([0.03, -0.02, 0.05]) for v in self.rest()]
+            shifted = [v + torch.tensor([0.03, -0.02, 0.05], device=device) for v in self.rest()]
             self.target = render_meshes(shifted, self.faces, camera, with_depth=False).silhouette
 
     def rest(self) -> list[torch.Tensor]:
@@ -166,14 +175,16 @@ class CropFit:
     def __init__(self, vertices: torch.Tensor, faces: torch.Tensor, camera: Camera,
                  size: int = 64):
         with torch.no_grad():
-            uv = vertices @ torch.as_tensor(camera.K, dtype=torch.float32).T
+            uv = vertices @ torch.as_tensor(camera.K, dtype=torch.float32,
+                                            device=vertices.device).T
             uv = uv[:, :2] / uv[:, 2:]
         box = (*uv.min(0).values.tolist(), *uv.max(0).values.tolist())
         self.crop = square_crop([box], 0.3, camera, size)
         self.vertices, self.faces = vertices, faces
-        self.translation = torch.zeros(3, requires_grad=True)
+        self.translation = torch.zeros(3, device=vertices.device, requires_grad=True)
         with torch.no_grad():
-            self.target = render_meshes([vertices + torch.tensor([0.02, 0.0, 0.0])], faces,
+            shift = torch.tensor([0.02, 0.0, 0.0], device=vertices.device)
+            self.target = render_meshes([vertices + shift], faces,
                                         self.crop, with_depth=False).silhouette
 
     def step(self) -> None:
@@ -185,8 +196,8 @@ class CropFit:
 
 def shaded_timings(vertices: list[torch.Tensor], faces: list[torch.Tensor], camera: Camera,
                    repeats: int) -> None:
-    numpy_v = [v.numpy() for v in vertices]  # as scene meshes come
-    numpy_f = [f.numpy() for f in faces]
+    numpy_v = [v.cpu().numpy() for v in vertices]  # as scene meshes come
+    numpy_f = [f.cpu().numpy() for f in faces]
     colours = [(200, 80, 80), (80, 200, 80), (80, 80, 200), (200, 200, 80), (80, 200, 200),
                (200, 80, 200)]
     background = np.full((camera.height, camera.width, 3), 90, dtype=np.uint8)
@@ -201,15 +212,28 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=10)
     parser.add_argument("--threads", type=int, nargs="*", default=[1, 2])
+    parser.add_argument("--device", default="cpu", help="cpu (default) or cuda[:N]")
     args = parser.parse_args()
+    device = torch.device(args.device)
+    if device.type == "cuda":
+        if not torch.cuda.is_available():
+            parser.error(f"--device {args.device}: no CUDA device is available here")
+        global _synchronise
+        _synchronise = lambda: torch.cuda.synchronize(device)  # noqa: E731
+
+    def on(tensors):
+        return [t.to(device) for t in tensors]
 
     bodies, body_faces = posed_bodies(None)
     proxies, proxy_faces = posed_bodies("notoes_collapse5pc")
     object_vertices, object_faces = objects()
+    bodies, proxies = on(bodies), on(proxies)
+    body_faces, proxy_faces = body_faces.to(device), proxy_faces.to(device)
+    object_vertices, object_faces = on(object_vertices), on(object_faces)
     full_v, full_f = bodies + object_vertices, [body_faces] * 4 + object_faces
     print(f"meshes: {[len(v) for v in full_v]} vertices, {[len(f) for f in full_f]} faces; "
           f"proxies {len(proxies[0])} vertices, {len(proxy_faces)} faces")
-    print(f"backend: {backend_name(RenderSettings(), torch.device('cpu'))}; "
+    print(f"device: {device}; backend: {backend_name(RenderSettings(), device)}; "
           f"default torch threads {torch.get_num_threads()}; machine shared, timings noisy")
     image_camera = Camera.default(640, 640)
     for threads in args.threads:

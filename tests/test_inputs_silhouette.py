@@ -64,6 +64,33 @@ def test_a_person_cut_by_the_border_is_fitted_by_what_is_in_view(model, tmp_path
     assert back[0].camera.sigma == pytest.approx(human.camera.sigma, rel=1e-5)
 
 
+def test_legs_cut_by_the_top_edge_are_a_whole_body_running_out_of_the_picture(model):
+    """A walker's legs at 1 m, the body above the frame's top edge: the fit is a larger body
+    than the box, its feet at the box's bottom, at the true depth. Without the starts for a
+    cut person the search settles on a sitting body shrunk into the legs' box, 22 % too far."""
+    from recon.inputs.silhouette_init import SilhouetteSettings
+
+    mask = _drawn(model, "walking", 0.0, np.array([0.0, -0.7, 1.0]))
+    box = mask_bbox(mask)
+    assert mask[0].any() and not mask[-1].any()
+    human = fit_silhouette(model, mask, box, CAMERA, "h0")
+    assert human.extra["cut_by"] == ["top"]
+    assert human.extra["preset"] == "walking" and human.extra["silhouette_iou"] > 0.75
+    assert human.camera.translation(CAMERA.f)[2] == pytest.approx(1.0, rel=0.1)
+    shrunk = fit_silhouette(model, mask, box, CAMERA, "h0", settings=SilhouetteSettings(
+        cut_scales=()))
+    assert shrunk.extra["silhouette_iou"] < human.extra["silhouette_iou"] - 0.1
+    assert shrunk.camera.translation(CAMERA.f)[2] > 1.15
+
+
+def test_cut_edges_are_the_edges_a_box_meets():
+    from recon.inputs.silhouette_init import cut_edges
+
+    assert cut_edges((10, 0, 50, 90), (100, 200)) == ("top",)
+    assert cut_edges((0, 5, 199.5, 100), (100, 200)) == ("bottom", "left", "right")
+    assert cut_edges((2, 2, 198, 98), (100, 200)) == ()
+
+
 def test_the_drawn_silhouette_is_the_union_of_all_faces(model):
     """The fast drawing (front faces, one by one) against a naive point-in-triangle test of
     every face at every pixel centre: the same pixels up to a one-pixel rim (OpenCV fills

@@ -81,6 +81,18 @@ def read_people_file(path: Path, fmt: str | None, camera: Camera, smpl_model: Pa
                           "count": len(humans)}
 
 
+def _silhouette_record(human: HumanInit) -> dict[str, Any]:
+    """What prepare.json says of a silhouette-fitted person (and the log, of one cut by the
+    photo's edge)."""
+    record = {key: human.extra[key] for key in ("preset", "silhouette_iou")}
+    if human.extra.get("cut_by"):
+        record["cut_by"] = human.extra["cut_by"]
+        log.info("people: %s runs on out of the photo (%s edge): larger bodies running on "
+                 "beyond the picture were tried in its silhouette fit too", human.id,
+                 "/".join(human.extra["cut_by"]))
+    return record
+
+
 def silhouette_people(people: list[tuple[np.ndarray, tuple, float]], camera: Camera
                       ) -> tuple[list[HumanInit], str, dict[str, Any]]:
     """anny fitted to each (mask, box, score) of a person detection."""
@@ -99,8 +111,7 @@ def silhouette_people(people: list[tuple[np.ndarray, tuple, float]], camera: Cam
     if humans:
         log.warning("people: %d initialised by silhouette fitting (%s)", len(humans),
                     WEAKEST_NOTE)
-    per_person = [{"id": h.id, **{k: h.extra[k] for k in ("preset", "silhouette_iou")}}
-                  for h in humans]
+    per_person = [{"id": h.id, **_silhouette_record(h)} for h in humans]
     return humans, "anny", {"source": "silhouette", "quality": "weakest", "note": WEAKEST_NOTE,
                             "body_model": "anny", "count": len(humans), "people": per_person}
 
@@ -175,7 +186,7 @@ def blazepose_people(image: np.ndarray, people: list[tuple[np.ndarray, tuple, fl
         sil = fit_silhouette(model, mask, mask_bbox(mask), camera, ids[k], score)
         humans.append(replace(sil, bbox=box))
         per_person.append({"id": ids[k], "source": "silhouette", "fallback": fit.reason,
-                           **{key: sil.extra[key] for key in ("preset", "silhouette_iou")}})
+                           **_silhouette_record(sil)})
     counts = Counter(p["source"] for p in per_person)
     log.info("people: %d of %d initialised by BlazePose landmarks (%d placed again against "
              "their masks), %d by silhouette fitting; %d masks from BlazePose",

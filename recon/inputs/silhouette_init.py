@@ -11,8 +11,11 @@ posed proxy mesh (body frame, metres) is drawn under the weak-perspective camera
 the IoU of that silhouette with the person's mask inside a window around the box (the box
 grown by ``window`` per side, clipped to the photo, so a person cut by the border is fitted
 by the part in view), on a grid of at most ``work_side`` pixels. Starts: sigma from the box
-height or width, the body centred, top- or bottom-aligned in the box; the best starts are
-refined by a coordinate search over (log sigma, u0, v0, yaw, roll) with halving steps.
+height or width, the body centred, top- or bottom-aligned in the box; where the box meets the
+photo's top or bottom edge (a person cut by the frame: legs without the body, a body without
+legs) also larger bodies (1.5, 2 and 3 times the box's height) aligned to the box's edge in
+view, running on out of the picture; the best starts are refined by a coordinate search over
+(log sigma, u0, v0, yaw, roll) with halving steps.
 """
 
 from __future__ import annotations
@@ -39,6 +42,8 @@ class SilhouetteSettings:
     refined: int = 3  # best (preset, yaw) starts refined by the coordinate search
     rounds: int = 30  # coordinate-search rounds per refined start
     yaw_prior: float = 0.01  # IoU given up per 90 degrees of yaw (front is the default)
+    cut_scales: tuple[float, ...] = (1.5, 2.0, 3.0)  # bodies larger than a cut box, in view
+    cut_margin: float = 1.0  # pixels: a box edge this close to the photo's edge is cut
 
 
 @dataclass(frozen=True)
@@ -110,7 +115,18 @@ class Silhouettes:
         return float((drawn & self.target).sum() / union) if union else 0.0
 
 
-def _starts(sil: Silhouettes, box, preset: int, yaw: float) -> list[tuple]:
+def cut_edges(box, image_shape: tuple[int, int], margin: float = 1.0) -> tuple[str, ...]:
+    """The photo's edges that ``box`` (x0, y0, x1, y1) meets, of "top", "bottom", "left",
+    "right": where the person runs on out of the picture."""
+    h, w = image_shape
+    x0, y0, x1, y1 = box
+    return tuple(name for name, cut in (("top", y0 <= margin), ("bottom", y1 >= h - margin),
+                                        ("left", x0 <= margin), ("right", x1 >= w - margin))
+                 if cut)
+
+
+def _starts(sil: Silhouettes, box, preset: int, yaw: float, cut: tuple[str, ...] = (),
+            cut_scales: tuple[float, ...] = ()) -> list[tuple]:
     x = sil.verts[preset] @ rotation(yaw, 0.0).T
     lo, hi = x.min(axis=0), x.max(axis=0)
     x0, y0, x1, y1 = box
@@ -119,6 +135,16 @@ def _starts(sil: Silhouettes, box, preset: int, yaw: float) -> list[tuple]:
         u0 = 0.5 * (x0 + x1) - sigma * 0.5 * (lo[0] + hi[0])
         for v0 in (0.5 * (y0 + y1) - sigma * 0.5 * (lo[1] + hi[1]), y0 - sigma * lo[1],
                    y1 - sigma * hi[1]):
+            out.append((math.log(sigma), u0, v0, yaw, 0.0))
+    # Cut by the frame's top (bottom): the body's feet (head) at the box's edge in view, the
+    # rest of a larger body beyond the picture.
+    for edge in ("top", "bottom"):
+        if edge not in cut or ("bottom" if edge == "top" else "top") in cut:
+            continue
+        for k in cut_scales:
+            sigma = k * (y1 - y0) / (hi[1] - lo[1])
+            u0 = 0.5 * (x0 + x1) - sigma * 0.5 * (lo[0] + hi[0])
+            v0 = y1 - sigma * hi[1] if edge == "top" else y0 - sigma * lo[1]
             out.append((math.log(sigma), u0, v0, yaw, 0.0))
     return out
 
@@ -165,10 +191,11 @@ def fit_silhouette(model, mask: np.ndarray, box: tuple[float, float, float, floa
         posed = model.articulate(BodyParams(pose=pose), full=False, proxy=True)
     verts = posed.proxy_vertices.cpu().numpy().astype(np.float64)  # (P, Vp, 3)
     sil = Silhouettes(verts, model.proxy_faces.cpu().numpy(), mask, box, settings)
+    cut = cut_edges(box, mask.shape, settings.cut_margin)
     fits = []
     for p in range(len(poses)):
         for yaw in settings.yaws_deg:
-            for start in _starts(sil, box, p, math.radians(yaw)):
+            for start in _starts(sil, box, p, math.radians(yaw), cut, settings.cut_scales):
                 fits.append(PlacementFit(placement_score(sil, p, start, settings), p, start))
     fits.sort(key=lambda f: -f.iou)
     seen, chosen = set(), []
@@ -187,7 +214,8 @@ def fit_silhouette(model, mask: np.ndarray, box: tuple[float, float, float, floa
         score=score, extra={"init": "silhouette", "preset": preset,
                             "silhouette_iou": round(sil.iou(best.preset, best.params), 4),
                             "yaw_deg": round(math.degrees(yaw), 1),
-                            "roll_deg": round(math.degrees(roll), 1), "note": WEAKEST_NOTE})
+                            "roll_deg": round(math.degrees(roll), 1), "cut_by": list(cut),
+                            "note": WEAKEST_NOTE})
 
 
 def human_params(model, human: HumanInit, camera: Camera):
