@@ -24,7 +24,7 @@ pose or placement lowers for either initialiser; the initialiser's time per pers
 (GrabCut's, the same for both, apart). The table gives means (and the median mesh IoU)
 over all people and over the people whose box is at least 100 pixels tall; then, on the
 people BlazePose initialised, its fit before and after the placement against the mask
-beside the silhouette fit. People whose box meets the photo's edge (cut by the frame) are
+beside the silhouette fit. People whose mask meets the photo's edge (cut by the frame) are
 summarised apart; ``--rows FILE`` writes every person's row as CSV. ``--method`` runs one
 initialiser alone, so that ``/usr/bin/time -v`` gives its peak memory; the script prints
 its own peak RSS too.
@@ -216,7 +216,7 @@ def _table(rows: list[dict], times: dict, grabcut_time: float, photos: int) -> N
     for setting in ("mask", "box"):
         cut = [r for r in rows if r["setting"] == setting and r["cut"]]
         if cut:
-            print(f"\n{setting}: people whose box meets the photo's edge: " + "; ".join(
+            print(f"\n{setting}: people whose mask meets the photo's edge: " + "; ".join(
                 f"{method} {len(sel)}, mesh IoU {np.mean([r['iou'] for r in sel]):.3f} (median "
                 f"{np.median([r['iou'] for r in sel]):.3f}, from BlazePose "
                 f"{sum(r['source'] == 'blazepose' for r in sel)})"

@@ -121,3 +121,23 @@ def test_the_drawn_silhouette_is_the_union_of_all_faces(model):
     assert (naive & ~fast).sum() <= 0.005 * naive.sum()  # no holes
     rim = cv2.dilate(naive.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
     assert (fast & ~rim).sum() < 0.01 * fast.sum()  # nothing beyond a one-pixel rim
+
+
+def test_prepare_records_a_cut_person_and_says_only_what_was_tried(caplog):
+    import logging
+
+    from recon.inputs.humans_json import HumanInit, WeakPerspective
+    from recon.inputs.prepare_people import _silhouette_record
+
+    def person(cut):
+        return HumanInit(id="h0", bbox=(0, 0, 10, 10), pose={}, phenotype={}, rotation=(0, 0, 0),
+                         camera=WeakPerspective(1.0, 0.0, 0.0),
+                         extra={"preset": "standing", "silhouette_iou": 0.8, "cut_by": cut})
+
+    with caplog.at_level(logging.INFO, logger="recon.prepare"):
+        assert _silhouette_record(person(["top"]))["cut_by"] == ["top"]
+        assert "larger bodies" in caplog.text
+        caplog.clear()
+        assert _silhouette_record(person(["right"]))["cut_by"] == ["right"]
+        assert "right edge" in caplog.text and "larger bodies" not in caplog.text
+        assert "cut_by" not in _silhouette_record(person([]))

@@ -85,11 +85,14 @@ def _silhouette_record(human: HumanInit) -> dict[str, Any]:
     """What prepare.json says of a silhouette-fitted person (and the log, of one cut by the
     photo's edge)."""
     record = {key: human.extra[key] for key in ("preset", "silhouette_iou")}
-    if human.extra.get("cut_by"):
-        record["cut_by"] = human.extra["cut_by"]
-        log.info("people: %s runs on out of the photo (%s edge): larger bodies running on "
-                 "beyond the picture were tried in its silhouette fit too", human.id,
-                 "/".join(human.extra["cut_by"]))
+    cut = human.extra.get("cut_by") or []
+    if cut:
+        record["cut_by"] = cut
+        # The fit tries larger bodies only for a cut at the top or the bottom, not both.
+        larger = ("top" in cut) != ("bottom" in cut)
+        log.info("people: %s runs on out of the photo (%s edge)%s", human.id, "/".join(cut),
+                 ": larger bodies running on beyond the picture were tried in its silhouette "
+                 "fit too" if larger else "")
     return record
 
 
